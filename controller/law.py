@@ -1,0 +1,64 @@
+"""The variable-structure force control law, eq (22), with the reaching laws of eqs (15), (17), (19).
+
+sigma = F - F_d (eq 9). Eq (22) asks the valve for
+    x_sp xi = (A_i^2 + A_o^2) v + R,
+which, with x_sp = k_sp u and C = V/beta (eq 11), gives d(sigma)/dt = R/C for a constant F_d.
+"""
+import math
+from typing import NamedTuple
+
+from .parameters import CONSTANT, CONSTANT_PLUS_PROPORTIONAL, RATE_FORM, ControllerParameters
+
+
+class Command(NamedTuple):
+    u: float       # total valve command, saturated to +-u_max [1]
+    u_c: float     # continuous (equivalent-control) part (A_i^2 + A_o^2) v / (k_sp xi) [1]
+    u_n: float     # reaching-law part R / (k_sp xi) [1]
+    sigma: float   # sliding variable F - F_d [N]
+    xi: float      # flow gain of Proposition 2 after the guard [m4/s]
+
+
+def sgn(s: float) -> float:
+    return (s > 0.0) - (s < 0.0)
+
+
+def gamma(p: ControllerParameters, sigma: float) -> float:
+    """The reaching law gamma(sigma) of eqs (15), (17), (19), so that d(sigma)/dt = -gamma in rate form."""
+    if p.reaching_law == CONSTANT:
+        return p.K_sigma * sgn(sigma)
+    if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:
+        return p.K_sigma * sgn(sigma) + p.K_p * sigma
+    return p.K_sigma * abs(sigma) ** p.alpha * sgn(sigma)
+
+
+def reaching_term(p: ControllerParameters, sigma: float) -> float:
+    """R of eq (22) [m5/s]: -C gamma in rate form (C = V_i/beta), -gamma as printed in the paper."""
+    c = p.V_i / p.beta if p.gain_form == RATE_FORM else 1.0
+    return -c * gamma(p, sigma)
+
+
+def xi(p: ControllerParameters, p_i: float, p_o: float, extending: bool) -> float:
+    """Flow gain xi of Proposition 2 [m4/s], guarded from below by xi_floor times its mid-pressure value.
+
+    Pressure differences below zero count as zero: the measured pressures may overshoot p_s or p_e,
+    and xi must stay positive for the sign of u to be the sign of the bracket.
+    """
+    g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
+    if extending:
+        a, b = p.p_s - p_i, p_o - p.p_e
+    else:
+        a, b = p_i - p.p_e, p.p_s - p_o
+    value = g * (p.A_i * math.sqrt(max(a, 0.0)) + p.A_o * math.sqrt(max(b, 0.0)))
+    floor = p.xi_floor * g * (p.A_i + p.A_o) * math.sqrt(0.5 * (p.p_s - p.p_e))
+    return max(value, floor)
+
+
+def control(p: ControllerParameters, F: float, F_d: float, v: float, p_i: float, p_o: float) -> Command:
+    """u of eq (22) from the measured force F [N], velocity v [m/s], pressures p_i, p_o [Pa]."""
+    sigma = F - F_d
+    equivalent = (p.A_i ** 2 + p.A_o ** 2) * v
+    R = reaching_term(p, sigma)
+    k = p.k_sp * xi(p, p_i, p_o, extending=equivalent + R >= 0.0)
+    u_c, u_n = equivalent / k, R / k
+    u = min(max(u_c + u_n, -p.u_max), p.u_max)
+    return Command(u, u_c, u_n, sigma, k / p.k_sp)

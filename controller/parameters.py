@@ -1,0 +1,53 @@
+"""Parameters of the VSC force controller: the reaching law's gains and the model constants of eq (22).
+
+The model constants are the controller's own nominal values (Table 1 by default): they may differ from
+the plant's, which is how a robustness study mistunes the controller.
+"""
+from dataclasses import dataclass
+
+from hvsc_spec import PSI, check_fields, param as _p
+
+CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER = 1, 2, 3
+RATE_FORM, PRINTED_FORM = 1, 2
+
+
+@dataclass
+class ControllerParameters:
+    reaching_law: int = _p(CONSTANT, "1", "reaching law: 1 constant (eq 15), 2 constant plus proportional (eq 17), "
+                           "3 power (eq 19)", min=1, max=3)
+    gain_form: int = _p(RATE_FORM, "1", "1: rate form, R = -(V_i/beta) gamma(sigma), so d(sigma)/dt = -gamma "
+                        "in N/s; 2: the paper's printed form, R = -gamma(sigma) entered in eq (22) as is "
+                        "(gains in m5/s)", min=1, max=2)
+    K_sigma: float = _p(2000.0, "1", "reaching gain K_sigma: N/s for laws 1 and 2 and N^(1-alpha)/s for law 3 in "
+                        "rate form (2000 N/s reaches a 1000 N step in 0.5 s); m5/s in printed form "
+                        "(the paper's 5e-8)", min=0.0, positive=True)
+    K_p: float = _p(2.0, "1", "proportional gain of law 2: 1/s in rate form, m5/(s.N) in printed form",
+                    min=0.0, positive=True)
+    alpha: float = _p(0.5, "1", "exponent of the power law 3, 0 < alpha < 1", min=0.0, max=1.0)
+    u_max: float = _p(10.0, "1", "saturation of the valve command |u| <= u_max (10: 1.2 mm of spool travel "
+                      "with Table 1's k_sp)", min=0.0, positive=True)
+    xi_floor: float = _p(0.05, "1", "guard of eq (22): xi is kept >= xi_floor times its value at "
+                         "p_i = p_o = (p_s + p_e)/2, so u stays finite when a chamber reaches p_s or p_e",
+                         min=0.0, max=1.0, positive=True)
+    k_sp: float = _p(12e-5, "m", "servo valve spool position gain (Table 1)", min=0.0, positive=True)
+    C_d: float = _p(0.61, "1", "servo valve coefficient of discharge (Table 1)", min=0.0, max=1.0, positive=True)
+    w: float = _p(2.75e-2, "m", "servo valve orifice area gradient (Table 1)", min=0.0, positive=True)
+    rho: float = _p(847.0, "kg/m3", "hydraulic fluid density (Table 1)", min=0.0, positive=True)
+    A_i: float = _p(6.33e-4, "m2", "piston area, inlet chamber (Table 1)", min=0.0, positive=True)
+    A_o: float = _p(6.33e-4, "m2", "piston area, outlet chamber (Table 1)", min=0.0, positive=True)
+    V_i: float = _p(0.33e-4, "m3", "chamber volume, C = V_i/beta of eq (11) (Table 1)", min=0.0, positive=True)
+    beta: float = _p(689e6, "Pa", "effective bulk modulus (Table 1)", min=0.0, positive=True)
+    p_s: float = _p(2650 * PSI, "Pa", "supply pressure (2650 psi)", min=0.0, positive=True)
+    p_e: float = _p(0.0, "Pa", "return pressure", min=0.0)
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""
+        check_fields(self)
+        if self.reaching_law not in (CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER):
+            raise ValueError(f"reaching_law must be 1, 2 or 3 (got {self.reaching_law!r})")
+        if self.gain_form not in (RATE_FORM, PRINTED_FORM):
+            raise ValueError(f"gain_form must be 1 or 2 (got {self.gain_form!r})")
+        if self.reaching_law == POWER and not 0.0 < self.alpha < 1.0:
+            raise ValueError(f"alpha must lie in (0, 1) for the power reaching law (got {self.alpha!r})")
+        if self.p_e >= self.p_s:
+            raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")

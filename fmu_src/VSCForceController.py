@@ -1,0 +1,61 @@
+"""FMI 2.0 co-simulation wrapper of the VSC force control law: maps FMI variables to hvsc_controller.
+
+The outputs are functions of the current inputs (direct feedthrough, declared in ModelStructure):
+the master samples the measurements at t_k and the command u_k is held over [t_k, t_k + h).
+"""
+from pythonfmu import DefaultExperiment, Fmi2Causality as C
+
+from hvsc_controller import ControllerParameters, control
+from hvsc_fmi import DescribedSlave
+
+INPUTS = (("F", "N", "measured hydraulic force"),
+          ("F_d", "N", "desired force"),
+          ("v", "m/s", "measured piston velocity"),
+          ("p_i", "Pa", "measured inlet chamber pressure"),
+          ("p_o", "Pa", "measured outlet chamber pressure"))
+OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22)"),
+           ("u_c", "1", "continuous part of the command, (A_i^2 + A_o^2) v / (k_sp xi)"),
+           ("u_n", "1", "reaching-law part of the command, R / (k_sp xi)"),
+           ("sigma", "N", "sliding variable sigma = F - F_d, eq (9)"))
+
+
+class VSCForceController(DescribedSlave):
+    description = "Variable-structure (sliding-mode) force controller, eq (22), three reaching laws"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.params = ControllerParameters()
+        self.F = self.F_d = self.v = 0.0
+        self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
+        self._command = None
+        for name, unit, text in INPUTS:
+            self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
+                         setter=lambda value, name=name: self._set_input(name, value))
+        for name, unit, text in OUTPUTS:
+            self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
+                         getter=lambda name=name: getattr(self.command, name))
+        self.declare_parameters(self.params, self._invalidate)
+
+    def _invalidate(self):
+        self._command = None
+
+    def _set_input(self, name, value):
+        setattr(self, name, value)
+        self._command = None
+
+    @property
+    def command(self):
+        if self._command is None:
+            self._command = control(self.params, self.F, self.F_d, self.v, self.p_i, self.p_o)
+        return self._command
+
+    def exit_initialization_mode(self):
+        try:
+            self.params.validate()
+        except ValueError as e:
+            self.fail(f"invalid parameter: {e}")
+        self._command = None
+
+    def do_step(self, current_time, step_size):
+        return True

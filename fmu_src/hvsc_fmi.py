@@ -1,0 +1,87 @@
+"""What pythonfmu leaves out of a model description: units, ranges, dependencies, initial unknowns.
+
+Bundled into both FMUs (a module name of its own, since FMUs share sys.modules in a process).
+The slaves declare their variables through `DescribedSlave.declare`, which registers the
+pythonfmu variable and remembers the attributes that `to_xml` adds.
+"""
+from dataclasses import fields
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
+from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
+
+_TYPES = {float: Real, int: Integer, bool: Boolean}
+
+
+class DescribedSlave(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._extra = {}          # variable name -> dict of unit / min / max
+        self._depends = {}        # output name -> input names it depends on directly
+
+    def declare(self, name, kind, causality, description, unit=None, min=None, max=None,
+                depends=(), getter=None, setter=None, start=None):
+        """Register one variable. kind is float, int or bool; outputs are 'calculated'."""
+        if causality == Fmi2Causality.output:
+            options = dict(variability=Fmi2Variability.discrete if kind is not float
+                           else Fmi2Variability.continuous, initial=Fmi2Initial.calculated)
+            self._depends[name] = tuple(depends)
+        elif causality == Fmi2Causality.input:
+            options = dict(variability=Fmi2Variability.discrete if kind is not float
+                           else Fmi2Variability.continuous)
+        else:
+            options = dict(variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact)
+        var = _TYPES[kind](name, causality=causality, description=description,
+                           getter=getter, setter=setter, start=start, **options)
+        self.register_variable(var)
+        self._extra[name] = dict(unit=unit, min=min, max=max)
+
+    def declare_parameters(self, table, on_change):
+        """Every field of a parameter dataclass instance `table` becomes a fixed parameter."""
+        for f in fields(table):
+            kind = type(f.default)
+
+            def setter(value, name=f.name, kind=kind):
+                setattr(table, name, kind(value))
+                on_change()
+
+            self.declare(f.name, kind, Fmi2Causality.parameter, f.metadata["description"],
+                         unit=f.metadata.get("unit"), min=f.metadata.get("min"), max=f.metadata.get("max"),
+                         getter=lambda name=f.name: getattr(table, name), setter=setter)
+
+    def fail(self, message):
+        """Log an error through the FMI logger and raise, which the wrapper reports as fmi2Fatal."""
+        self.log(message, Fmi2Status.error)
+        raise ValueError(message)
+
+    def to_xml(self, model_options=dict()):
+        root = super().to_xml(model_options)
+        variables = root.find("ModelVariables")
+        index = {}
+        for i, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+            name = sv.get("name")
+            index[name] = i
+            typed = sv[0]
+            for key, value in self._extra.get(name, {}).items():
+                if value is None or (key == "unit" and typed.tag != "Real"):  # FMI 2: units on Reals only
+                    continue
+                typed.set(key, value if key == "unit" else repr(float(value)) if typed.tag == "Real"
+                          else str(int(value)))
+        units = sorted({u for sv in variables.iter("Real") for u in [sv.get("unit")] if u})
+        if units:
+            unit_defs = root.makeelement("UnitDefinitions", {})
+            for u in units:
+                unit_defs.append(root.makeelement("Unit", {"name": u}))
+            root.insert(list(root).index(root.find("CoSimulation")) + 1, unit_defs)
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = structure.makeelement("Outputs", {})
+        initial = structure.makeelement("InitialUnknowns", {})
+        for name, inputs in self._depends.items():
+            deps = " ".join(str(index[n]) for n in inputs)
+            outputs.append(outputs.makeelement("Unknown", {"index": str(index[name]), "dependencies": deps}))
+            initial.append(initial.makeelement("Unknown", {"index": str(index[name])}))
+        if len(outputs):
+            structure.append(outputs)
+            structure.append(initial)
+        return root

@@ -1,0 +1,1 @@
+"""Force control of an electro-hydraulic actuator by VSC, as FMI co-simulation: build, run, analyse."""

@@ -1,0 +1,70 @@
+"""The Python API for co-simulation scripts; the CLI is a thin layer over it.
+
+    from hydraulic_vsc import api
+    sc = api.load_scenario()                       # the paper's step test
+    res = api.run(sc, set={"controller.K_sigma": 3000}, coupling="jacobi")
+    res["plant.F"], res["time"]                     # numpy arrays
+"""
+import csv
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import build as builder
+from .master import CoSimulation, CosimError, Results, RunFailed
+from .scenario import Scenario, load as load_scenario
+
+__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "CosimError", "RunFailed", "Results", "Scenario"]
+
+
+def resolve_fmus(scenario, swap=None, build_dir="build"):
+    """{instance: .fmu path}, building the project's FMUs when missing or stale; `swap` replaces entries."""
+    paths = {}
+    for instance, entry in scenario.fmus.items():
+        entry = (swap or {}).get(instance) or entry
+        if not isinstance(entry, (str, os.PathLike)):
+            raise CosimError(f"fmus.{instance} must be a model name or a path to an .fmu file")
+        if str(entry) in builder.FMUS:
+            paths[instance] = builder.ensure_built(build_dir, [str(entry)])[str(entry)][0]
+        elif instance in (swap or {}):
+            paths[instance] = Path(entry)
+        else:
+            paths[instance] = scenario.folder / entry
+    for instance in swap or {}:
+        if instance not in scenario.fmus:
+            raise CosimError(f"no FMU instance '{instance}' in the scenario (have {', '.join(scenario.fmus)})")
+    return paths
+
+
+def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
+        verbose=False) -> Results:
+    """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
+
+    set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"}.
+    Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    parameters = {**sc.parameters, **(set or {})}
+    system = CoSimulation(resolve_fmus(sc, swap, build_dir), sc.connections, sc.signals, parameters,
+                          folder=sc.folder, verbose=verbose)
+    return system.run(step if step is not None else sc.step,
+                      stop_time if stop_time is not None else sc.stop_time,
+                      sc.start_time, coupling or sc.coupling)
+
+
+def write_csv(results: Results, path):
+    """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.partial")
+    data = np.column_stack([results.time] + list(results.columns.values()))
+    try:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(results.names())
+            writer.writerows(data.tolist())
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise CosimError(f"cannot write {path}: {e.strerror}") from None
+    return path

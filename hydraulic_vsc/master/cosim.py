@@ -1,0 +1,224 @@
+"""A fixed-step co-simulation master for FMI 2.0 co-simulation FMUs.
+
+It knows FMUs, connections between their Real variables, signal sources and parameters; nothing of
+what the FMUs model. Couplings, with h the exchange step and t_k = t_0 + k h:
+
+gauss-seidel  At t_k the FMUs are visited in the order of their direct-feedthrough dependencies
+              (ModelStructure/Outputs): each gets its inputs, and outputs that depend directly on
+              inputs are read again before the next FMU takes them. A controller whose command
+              depends directly on its measurements (as VSCForceController's does) thus computes u_k
+              from the samples at t_k, and u_k drives the plant over [t_k, t_k + h): no delay.
+jacobi        At t_k every FMU gets the outputs read after the previous step, then all step. A
+              direct-feedthrough output reaches its destination one step later: the plant gets
+              u_(k-1) over [t_k, t_k + h), as in libcosim's and fmpy's SSP fixed-step masters.
+
+Row k of the results holds the values exchanged at t_k: each input as set for the step from t_k,
+each output as read for that exchange.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import CosimError
+from .fmu import FMU, parse_value
+from .signals import make_signal
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+class RunFailed(CosimError):
+    """The run stopped early; `results` holds the rows computed up to the failure."""
+
+    def __init__(self, message, results):
+        super().__init__(message)
+        self.results = results
+
+
+@dataclass
+class Results:
+    time: np.ndarray
+    columns: dict                       # "instance.variable" -> np.ndarray, aligned with time
+    complete: bool = True
+    error: str = ""
+    log: dict = field(default_factory=dict)   # instance -> [(status, message), ...]
+
+    def __getitem__(self, name):
+        return self.time if name == "time" else self.columns[name]
+
+    def names(self):
+        return ["time", *self.columns]
+
+
+def split(name):
+    """'instance.variable' -> (instance, variable); the variable part may itself contain dots."""
+    instance, sep, variable = name.partition(".")
+    if not sep or not instance or not variable:
+        raise CosimError(f"'{name}' must be INSTANCE.VARIABLE")
+    return instance, variable
+
+
+def check_time_grid(step, start_time, stop_time):
+    """Number of exchange steps; CosimError for a step <= 0, non-finite times or stop <= start."""
+    for label, value in (("step", step), ("start time", start_time), ("stop time", stop_time)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise CosimError(f"{label} must be a finite number (got {value!r})")
+    if step <= 0:
+        raise CosimError(f"step must be > 0 (got {step!r})")
+    if stop_time <= start_time:
+        raise CosimError(f"stop time {stop_time!r} must be after start time {start_time!r}")
+    n = math.floor((stop_time - start_time) / step + 1e-9)
+    if n < 1:
+        raise CosimError(f"step {step!r} is longer than the simulated span {stop_time - start_time!r}")
+    if n > 50_000_000:
+        raise CosimError(f"{n} exchange steps is more than this master records; use a larger step")
+    return n
+
+
+class CoSimulation:
+    """FMUs by instance name, connections 'a.y' -> 'b.u', signals into inputs and parameter values."""
+
+    def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False):
+        self.fmus = {name: FMU(path, name, verbose) for name, path in fmus.items()}
+        self.connections = []
+        driven = {}
+        for source, dest in connections:
+            src, dst = self._var(source, ("output",)), self._var(dest, ("input",))
+            if src.type != dst.type:
+                raise CosimError(f"cannot connect {source} ({src.type}) to {dest} ({dst.type})")
+            if src.type != "Real":
+                raise CosimError(f"{source} -> {dest}: this master connects Real variables only")
+            if dest in driven:
+                raise CosimError(f"{dest} is driven twice ({driven[dest]} and {source})")
+            driven[dest] = source
+            self.connections.append((source, dest))
+        self.signals = {}
+        for dest, spec in (signals or {}).items():
+            if self._var(dest, ("input",)).type != "Real":
+                raise CosimError(f"signal into {dest}: only Real inputs take signals")
+            if dest in driven:
+                raise CosimError(f"{dest} is driven twice ({driven[dest]} and a signal)")
+            driven[dest] = "signal"
+            try:
+                self.signals[dest] = make_signal(spec, dest, folder)
+            except ValueError as e:
+                raise CosimError(str(e)) from None
+        self.parameters = {}
+        for name, value in (parameters or {}).items():
+            var = self._var(name, ("parameter", "input"))
+            if var.variability == "constant":
+                raise CosimError(f"{name} is a constant and cannot be set")
+            try:
+                self.parameters[name] = parse_value(value, var)
+            except ValueError as e:
+                raise CosimError(f"{split(name)[0]}.{e}") from None
+        self.order = self._feedthrough_order()
+
+    def _var(self, name, causality):
+        instance, variable = split(name)
+        if instance not in self.fmus:
+            raise CosimError(f"'{name}': no FMU instance '{instance}' (have {', '.join(self.fmus)})")
+        return self.fmus[instance].variable(variable, causality)
+
+    def _feedthrough_order(self):
+        """Instances sorted so that a direct-feedthrough source comes before its destinations."""
+        feeds = {name: fmu.feedthrough() for name, fmu in self.fmus.items()}
+        after = {name: set() for name in self.fmus}  # instance -> instances it must follow
+        for source, dest in self.connections:
+            (a, y), (b, _) = split(source), split(dest)
+            if feeds[a][y] and a != b:
+                after[b].add(a)
+            elif feeds[a][y]:
+                raise CosimError(f"algebraic loop: {source} depends directly on inputs of {a}, and feeds {dest}")
+        order, done = [], set()
+        while len(order) < len(after):
+            ready = [n for n in after if n not in done and after[n] <= done]
+            if not ready:
+                loop = ", ".join(sorted(n for n in after if n not in done))
+                raise CosimError(f"algebraic loop through direct-feedthrough outputs of {loop}: use jacobi coupling")
+            order += ready
+            done.update(ready)
+        return order
+
+    def run(self, step, stop_time, start_time=0.0, coupling="gauss-seidel"):
+        """Run the system; return Results, or raise RunFailed carrying the rows computed so far."""
+        if coupling not in COUPLINGS:
+            raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
+        n = check_time_grid(step, start_time, stop_time)
+        try:
+            return self._run(n, step, start_time, stop_time, coupling)
+        finally:
+            for fmu in self.fmus.values():
+                fmu.free()
+
+    def _run(self, n, h, t0, stop_time, coupling):
+        columns, ports = [], []
+        for inst in self.order:
+            fmu = self.fmus[inst]
+            fmu.instantiate(t0, stop_time)
+            ins = [x for x in fmu.names("input") if fmu.variables[x].type == "Real"]
+            outs = [x for x in fmu.names("output") if fmu.variables[x].type == "Real"]
+            ports.append((inst, ins, outs))
+            columns += [f"{inst}.{x}" for x in ins + outs]
+        index = {name: i for i, name in enumerate(columns)}
+        values = [0.0] * len(columns)
+        rows = np.empty((n + 1, len(columns)))
+        times = t0 + h * np.arange(n + 1)
+        plan, recorded = [], 0
+        try:
+            for inst, ins, outs in ports:
+                fmu = self.fmus[inst]
+                own = {var: value for name, value in self.parameters.items()
+                       for i, var in [split(name)] if i == inst}
+                fmu.set(list(own), list(own.values()), time=t0)
+                fmu.call("enterInitializationMode", time=t0)
+                driven = [x for x in ins if f"{inst}.{x}" in self.signals or
+                          any(d == f"{inst}.{x}" for _, d in self.connections)]
+                sources = [index[s] if s is not None else self.signals[f"{inst}.{x}"]
+                           for x in driven
+                           for s in [next((a for a, d in self.connections if d == f"{inst}.{x}"), None)]]
+                fmu.set(driven, [values[i] if isinstance(i, int) else i(t0) for i in sources], time=t0)
+                fmu.call("exitInitializationMode", time=t0)
+                free_inputs = [x for x in ins if x not in driven]
+                if free_inputs:  # undriven inputs keep their start values; record them once
+                    for x, v in zip(free_inputs, fmu.real_reader(free_inputs)()):
+                        values[index[f"{inst}.{x}"]] = v
+                out_slice = slice(index[f"{inst}.{outs[0]}"], index[f"{inst}.{outs[-1]}"] + 1) if outs else None
+                feeds = coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs)
+                plan.append((inst, [index[f"{inst}.{x}"] for x in driven], sources,
+                             fmu.real_writer(driven) if driven else None,
+                             out_slice, fmu.real_reader(outs) if outs else None, feeds, fmu.stepper()))
+            for _, _, _, _, out_slice, read, _, _ in plan:
+                if read:
+                    values[out_slice] = read()
+            for k in range(n + 1):
+                t = t0 + k * h
+                for inst, dest, sources, write, out_slice, read, feeds, _ in plan:
+                    if write:
+                        new = [values[s] if isinstance(s, int) else s(t) for s in sources]
+                        write(new)
+                        for i, v in zip(dest, new):
+                            values[i] = v
+                    if feeds:
+                        values[out_slice] = read()
+                rows[k] = values
+                recorded = k + 1
+                if k == n:
+                    break
+                for *_, do_step in plan:
+                    do_step(t, h)
+                for inst, _, _, _, out_slice, read, _, _ in plan:
+                    if read:
+                        values[out_slice] = read()
+                        if not math.isfinite(sum(values[out_slice])):
+                            bad = next(c for c in columns[out_slice]
+                                       if not math.isfinite(values[index[c]]))
+                            raise CosimError(f"{bad} is {values[index[bad]]} at t = {t + h:.6g} s")
+        except CosimError as e:
+            raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
+                                                  str(e))) from None
+        return self._results(times, rows, columns, True, "")
+
+    def _results(self, times, rows, columns, complete, error):
+        return Results(times, {c: rows[:, i].copy() for i, c in enumerate(columns)}, complete, error,
+                       {name: list(fmu.log) for name, fmu in self.fmus.items()})

@@ -1,0 +1,226 @@
+"""One FMI 2.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
+import math
+import shutil
+import tempfile
+import zipfile
+from ctypes import byref
+from pathlib import Path
+
+from .errors import CosimError
+
+_STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+ERROR = 3
+
+
+def parse_value(text_or_value, var):
+    """Convert a value (a string from the command line, or a JSON value) to the variable's FMI type.
+
+    Raises ValueError naming the variable, for a wrong type, a non-finite Real or a value outside
+    the variable's declared min/max.
+    """
+    name = var.name
+    v = text_or_value
+    if var.type == "Boolean":
+        if isinstance(v, bool):
+            return v
+        if isinstance(v, str) and v.strip().lower() in ("true", "1", "false", "0"):
+            return v.strip().lower() in ("true", "1")
+        if isinstance(v, int) and v in (0, 1):
+            return bool(v)
+        raise ValueError(f"{name} is Boolean: give true or false (got {v!r})")
+    if var.type == "Integer":
+        try:
+            if isinstance(v, bool) or (isinstance(v, float) and not v.is_integer()):
+                raise ValueError
+            value = int(v) if not isinstance(v, str) else int(v.strip())
+        except (ValueError, TypeError, OverflowError):
+            raise ValueError(f"{name} is Integer: give a whole number (got {v!r})") from None
+    elif var.type == "Real":
+        try:
+            if isinstance(v, bool):
+                raise ValueError
+            value = float(v)
+        except (ValueError, TypeError):
+            raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite (got {v!r})")
+    else:
+        raise ValueError(f"{name} has type {var.type}, which this master does not set")
+    lo = float(var.min) if var.min is not None else None
+    hi = float(var.max) if var.max is not None else None
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise ValueError(f"{name} = {value!r} is outside its range [{var.min}, {var.max}]")
+    return value
+
+
+class FMU:
+    """A loaded, not yet instantiated FMU. `path` is the .fmu file; `instance` the instance name."""
+
+    def __init__(self, path, instance, verbose=False):
+        from fmpy import read_model_description  # fmpy is imported only when an FMU is opened
+
+        self.path, self.instance, self.verbose = Path(path), instance, verbose
+        if not self.path.is_file():
+            raise CosimError(f"{instance}: FMU file not found: {self.path}")
+        try:
+            self.md = read_model_description(str(self.path), validate=False)
+        except (zipfile.BadZipFile, OSError, KeyError) as e:
+            raise CosimError(f"{instance}: {self.path} is not a readable FMU ({e})") from None
+        except Exception as e:  # fmpy raises plain Exceptions for malformed model descriptions
+            raise CosimError(f"{instance}: {self.path} has an invalid modelDescription.xml ({e})") from None
+        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
+            raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 co-simulation FMU "
+                             f"(fmiVersion {self.md.fmiVersion})")
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.log = []          # (status label, message) in the order the FMU sent them
+        self._slave = None
+        self._failed = False  # after Error or Fatal, FMI allows only freeInstance
+        self._unzipped = None
+
+    def variable(self, name, causality=None):
+        """The model variable `name`, checked to exist (and to have one of the given causalities)."""
+        var = self.variables.get(name)
+        if var is None:
+            raise CosimError(f"{self.instance} ({self.path.name}) has no variable '{name}'")
+        if causality and var.causality not in causality:
+            raise CosimError(f"{self.instance}.{name} is {var.causality}, expected {' or '.join(causality)}")
+        return var
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def feedthrough(self):
+        """{output name: set of input names it depends on directly}, from ModelStructure.
+
+        An output without a dependencies attribute depends on every input (FMI 2.0, 5.2.8).
+        """
+        inputs = set(self.names("input"))
+        deps = {}
+        for unknown in self.md.outputs:
+            d = unknown.dependencies
+            deps[unknown.variable.name] = inputs if d is None else {v.name for v in d} & inputs
+        for name in self.names("output"):
+            deps.setdefault(name, inputs)
+        return deps
+
+    # --- life cycle -------------------------------------------------------------------------------
+    def _logger(self, component, instance_name, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        self.log.append((label, text))
+        if self.verbose:
+            print(f"[{self.instance}] {label}: {text}", flush=True)
+
+    def instantiate(self, start_time, stop_time):
+        from fmpy import extract
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.fmi1 import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        self._unzipped = tempfile.mkdtemp(prefix=f"hvsc_{self.instance}_")
+        extract(str(self.path), self._unzipped)
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        self._callbacks = callbacks  # ctypes callbacks must outlive the instance
+        try:
+            self._slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
+                                    modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                    instanceName=self.instance)
+            self._slave.instantiate(callbacks=callbacks, loggingOn=True)
+        except Exception as e:
+            self._slave = None
+            raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
+        self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
+
+    def _last_log(self):
+        for label, text in reversed(self.log):
+            if label in ("ERROR", "FATAL", "DISCARD", "WARNING"):
+                return f": {text}"
+        return f": {self.log[-1][1]}" if self.log else ""
+
+    def call(self, function, *args, time=None, **kwargs):
+        """Call an fmpy method; on a failed status raise CosimError naming the FMU, the time and its log."""
+        return self._guarded(lambda *a, **k: getattr(self._slave, function)(*a, **k), function, time)(*args, **kwargs)
+
+    def set(self, names, values, time=None):
+        """Set variables by name; values must already have the variables' types (see parse_value)."""
+        groups = {}
+        for name, value in zip(names, values):
+            var = self.variables[name]
+            groups.setdefault(var.type, ([], []))
+            groups[var.type][0].append(var.valueReference)
+            groups[var.type][1].append(value)
+        for typ, (vrs, vals) in groups.items():
+            self.call(f"set{typ}", vrs, vals, time=time)
+
+    def real_reader(self, names):
+        """A function of no arguments returning the current values of the Real variables `names`.
+
+        The ctypes arrays are made once: the reader is called at every exchange step.
+        """
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        n = len(names)
+        vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
+        values = (fmi2Real * n)()
+        get, component = self._slave.fmi2GetReal, self._slave.component
+
+        def read():
+            get(component, vrs, n, values)
+            return values[:]
+        return self._guarded(read, "getReal")
+
+    def real_writer(self, names):
+        """A function taking a sequence of values for the Real variables `names`, made once like real_reader."""
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        n = len(names)
+        vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
+        values = (fmi2Real * n)()
+        put, component = self._slave.fmi2SetReal, self._slave.component
+
+        def write(new):
+            values[:] = new
+            put(component, vrs, n, values)
+        return self._guarded(write, "setReal")
+
+    def stepper(self):
+        """A function (t, h) doing one fmi2DoStep from t over h."""
+        do_step, component = self._slave.fmi2DoStep, self._slave.component
+        return self._guarded(lambda t, h: do_step(component, t, h, 1), "doStep")
+
+    def _guarded(self, function, name, time=None):
+        """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.
+
+        For doStep the time is the call's first argument, otherwise `time`.
+        """
+        from fmpy.fmi1 import FMICallException
+
+        def guarded(*args, **kwargs):
+            try:
+                return function(*args, **kwargs)
+            except FMICallException as e:
+                self._failed = e.status >= ERROR
+                t = args[0] if name == "doStep" else time
+                when = f" at t = {t:.6g} s" if t is not None else ""
+                raise CosimError(f"{self.instance}: {name} returned {_STATUS[e.status].lower()}{when}"
+                                 f"{self._last_log()}") from None
+        return guarded
+
+    def free(self):
+        """Terminate (unless the FMU failed) and free the instance; always safe to call."""
+        if self._slave is not None:
+            try:
+                if not self._failed:
+                    self._slave.terminate()
+            except Exception:
+                pass  # terminate after an error may fail too; freeing is what matters
+            try:
+                self._slave.freeInstance()
+            finally:
+                self._slave = None
+        if self._unzipped:
+            shutil.rmtree(self._unzipped, ignore_errors=True)
+            self._unzipped = None

@@ -1,0 +1,75 @@
+"""Signal sources that the master samples at every exchange point and sets into FMU inputs.
+
+A signal is given as data, e.g. {"type": "step", "time": 5, "initial": 0, "final": 1000}:
+    constant  value
+    step      time, initial, final                  (final from t >= time on)
+    ramp      start_time, duration, initial, final  (linear in between)
+    sine      amplitude, frequency [Hz], offset, phase [rad], start_time (offset before start_time)
+    table     file (CSV with header time,value, times increasing), interpolation linear | hold,
+              relative to the scenario's folder; held constant outside its time range
+"""
+import csv
+import math
+from bisect import bisect_right
+from pathlib import Path
+
+import numpy as np
+
+_KEYS = {
+    "constant": {"value": None},
+    "step": {"time": None, "initial": 0.0, "final": None},
+    "ramp": {"start_time": None, "duration": None, "initial": 0.0, "final": None},
+    "sine": {"amplitude": None, "frequency": None, "offset": 0.0, "phase": 0.0, "start_time": 0.0},
+    "table": {"file": None, "interpolation": "linear"},
+}
+
+
+def make_signal(spec, name, folder=Path(".")):
+    """A function t -> value from a signal spec; ValueError names `name` and what is wrong."""
+    if not isinstance(spec, dict) or spec.get("type") not in _KEYS:
+        raise ValueError(f"signal {name}: needs a 'type' of {', '.join(_KEYS)} (got {spec!r})")
+    kind = spec["type"]
+    unknown = set(spec) - set(_KEYS[kind]) - {"type"}
+    if unknown:
+        raise ValueError(f"signal {name}: unknown key(s) {', '.join(sorted(unknown))} for a {kind}")
+    a = {}
+    for key, default in _KEYS[kind].items():
+        value = spec.get(key, default)
+        if value is None:
+            raise ValueError(f"signal {name}: a {kind} needs '{key}'")
+        if key not in ("file", "interpolation"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"signal {name}: '{key}' must be a finite number (got {value!r})")
+            value = float(value)
+        a[key] = value
+    if kind == "constant":
+        return lambda t: a["value"]
+    if kind == "step":
+        return lambda t: a["final"] if t >= a["time"] else a["initial"]
+    if kind == "ramp":
+        if a["duration"] <= 0:
+            raise ValueError(f"signal {name}: 'duration' must be > 0")
+        t0, d, y0, y1 = a["start_time"], a["duration"], a["initial"], a["final"]
+        return lambda t: y0 + (y1 - y0) * min(max((t - t0) / d, 0.0), 1.0)
+    if kind == "sine":
+        A, f, off, ph, t0 = a["amplitude"], a["frequency"], a["offset"], a["phase"], a["start_time"]
+        return lambda t: off + A * math.sin(2 * math.pi * f * (t - t0) + ph) if t >= t0 else off
+    return _table(a, name, Path(folder))
+
+
+def _table(a, name, folder):
+    if a["interpolation"] not in ("linear", "hold"):
+        raise ValueError(f"signal {name}: interpolation must be linear or hold (got {a['interpolation']!r})")
+    path = folder / a["file"]
+    try:
+        with open(path, newline="") as f:
+            rows = [row for row in csv.reader(f) if row and not row[0].lstrip().startswith("#")]
+        times, values = np.array([[float(x) for x in row[:2]] for row in rows[1:]]).T
+    except (OSError, ValueError, IndexError) as e:
+        raise ValueError(f"signal {name}: cannot read table {path} as CSV with header time,value ({e})") from None
+    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))) or np.any(np.diff(times) <= 0):
+        raise ValueError(f"signal {name}: table {path} needs finite values and increasing times")
+    if a["interpolation"] == "linear":
+        return lambda t: float(np.interp(t, times, values))
+    tl, vl = times.tolist(), values.tolist()
+    return lambda t: vl[max(bisect_right(tl, t) - 1, 0)]

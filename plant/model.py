@@ -1,0 +1,94 @@
+"""The nonlinear model of the electro-hydraulic actuator, eqs (1)-(6) of the paper.
+
+State y = (x, v, p_i, p_o, x_sp):
+    x    piston position [m]           v    piston velocity [m/s]
+    p_i  inlet chamber pressure [Pa]   p_o  outlet chamber pressure [Pa]
+    x_sp spool displacement [m]
+Input: the valve command u [1], held constant over each call of `HydraulicActuator.advance`.
+"""
+import math
+
+from .integrator import DormandPrince
+from .parameters import PlantParameters
+
+
+def signed_root(dp: float, dp_lam: float) -> float:
+    """sign(dp) sqrt(|dp|), regularised below dp_lam [Pa] to a linear law.
+
+    The turbulent orifice law has infinite slope at dp = 0, which makes the pressure equations
+    infinitely stiff when a chamber pressure reaches p_s or p_e. dp / (dp^2 + dp_lam^2)^(1/4)
+    (Modelica's regRoot) is smooth, odd, and within (dp_lam/dp)^2 / 4 of sqrt(|dp|) above dp_lam.
+    """
+    return dp / math.sqrt(math.sqrt(dp * dp + dp_lam * dp_lam))
+
+
+def flows(p: PlantParameters, x_sp: float, p_i: float, p_o: float):
+    """Orifice flows (q_i, q_o) [m3/s] of eqs (2)-(3): q_i into the inlet chamber, q_o out of the outlet one."""
+    g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
+    if x_sp >= 0.0:  # extension: supply -> inlet chamber, outlet chamber -> return
+        return (g * x_sp * signed_root(p.p_s - p_i, p.dp_lam),
+                g * x_sp * signed_root(p_o - p.p_e, p.dp_lam))
+    return (g * x_sp * signed_root(p_i - p.p_e, p.dp_lam),  # retraction
+            g * x_sp * signed_root(p.p_s - p_o, p.dp_lam))
+
+
+def derivatives(p: PlantParameters, y, u: float, valve_dynamics: bool = True):
+    """dy/dt for state y under command u, eqs (1), (4), (5), (6).
+
+    With valve_dynamics False the spool follows the command at once (x_sp = k_sp u is set by the
+    caller) and its derivative is zero.
+    """
+    x, v, p_i, p_o, x_sp = y
+    q_i, q_o = flows(p, x_sp, p_i, p_o)
+    dx_sp = (p.k_sp * u - x_sp) / p.tau if valve_dynamics else 0.0
+    return (
+        v,
+        ((p.A_i * p_i - p.A_o * p_o) - p.d * v - p.k_e * (x - p.x_e)) / p.m_a,
+        p.beta / p.V_i * (q_i - p.A_i * v),
+        p.beta / p.V_o * (-q_o + p.A_o * v),
+        dx_sp,
+    )
+
+
+def force(p: PlantParameters, p_i: float, p_o: float) -> float:
+    """Net hydraulic force on the piston F = A_i p_i - A_o p_o [N]."""
+    return p.A_i * p_i - p.A_o * p_o
+
+
+class HydraulicActuator:
+    """The actuator as a sampled system: hold u, advance the state by h.
+
+    The integrator is adaptive (Dormand-Prince 5(4)) because the hydraulic mode of Table 1,
+    sqrt(beta (A_i^2/V_i + A_o^2/V_o) / m_a) / 2 pi ~ 188 Hz with ~3.5 % damping, is faster than a
+    3 ms exchange step; its step size is kept from one exchange step to the next.
+    """
+
+    def __init__(self, params: PlantParameters, x0=0.0, v0=0.0, p_i0=None, p_o0=None,
+                 valve_dynamics=True, tolerance=1e-7):
+        params.validate()
+        self.params = params
+        self.valve_dynamics = bool(valve_dynamics)
+        half = 0.5 * (params.p_s + params.p_e)
+        self.y = (float(x0), float(v0), half if p_i0 is None else float(p_i0),
+                  half if p_o0 is None else float(p_o0), 0.0)
+        # Error scales: a typical magnitude of each state, so that one tolerance serves all units.
+        scale = (1e-2, 1e-1, params.p_s, params.p_s, params.k_sp)
+        self._solver = DormandPrince(tolerance, [tolerance * s for s in scale])
+        self.set_command(0.0)
+
+    def set_command(self, u: float) -> None:
+        """Apply the command u; with a static valve the spool jumps to k_sp u at once."""
+        self.u = float(u)
+        if not self.valve_dynamics:
+            self.y = self.y[:4] + (self.params.k_sp * self.u,)
+
+    def advance(self, h: float) -> None:
+        """Integrate over h [s] with the command held. Raises ArithmeticError if the state blows up."""
+        p, u, vd = self.params, self.u, self.valve_dynamics
+        self.y = self._solver.integrate(lambda y: derivatives(p, y, u, vd), self.y, h)
+
+    @property
+    def outputs(self):
+        """Dict of F [N], x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m]."""
+        x, v, p_i, p_o, x_sp = self.y
+        return dict(F=force(self.params, p_i, p_o), x=x, v=v, p_i=p_i, p_o=p_o, x_sp=x_sp)

@@ -46,11 +46,41 @@ def parse_value(text_or_value, var):
             raise ValueError(f"{name} must be finite (got {v!r})")
     else:
         raise ValueError(f"{name} has type {var.type}, which this master does not set")
-    lo = float(var.min) if var.min is not None else None
-    hi = float(var.max) if var.max is not None else None
-    if (lo is not None and value < lo) or (hi is not None and value > hi):
-        raise ValueError(f"{name} = {value!r} is outside its range [{var.min}, {var.max}]")
+    if var.min is not None and value < float(var.min):
+        raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
+    if var.max is not None and value > float(var.max):
+        raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
     return value
+
+
+_INSTANCES = {}   # instance name -> FMU, for the logger
+_CALLBACKS = []
+
+
+def _callbacks():
+    """The one set of FMI callbacks of this process.
+
+    fmpy's logger proxy formats the FMUs' printf-style messages through a single global function
+    pointer, so every FMU shares one logger, which dispatches on the instance name.
+    """
+    if not _CALLBACKS:
+        from fmpy.fmi1 import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
+
+        def logger(component, instance_name, status, category, message):
+            fmu = _INSTANCES.get(instance_name.decode("utf-8", "replace") if instance_name else "")
+            if fmu is not None:
+                fmu._receive(status, message.decode("utf-8", "replace") if message else "")
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        _CALLBACKS.append(callbacks)  # ctypes callbacks must outlive every instance
+    return _CALLBACKS[0]
 
 
 class FMU:
@@ -104,43 +134,41 @@ class FMU:
         return deps
 
     # --- life cycle -------------------------------------------------------------------------------
-    def _logger(self, component, instance_name, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
+    def _receive(self, status, message):
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
-        self.log.append((label, text))
+        self.log.append((label, message))
         if self.verbose:
-            print(f"[{self.instance}] {label}: {text}", flush=True)
+            print(f"[{self.instance}] {label}: {message}", flush=True)
 
     def instantiate(self, start_time, stop_time):
         from fmpy import extract
-        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.fmi1 import calloc, free
-        from fmpy.logging import addLoggerProxy
+        from fmpy.fmi2 import FMU2Slave
 
         self._unzipped = tempfile.mkdtemp(prefix=f"hvsc_{self.instance}_")
         extract(str(self.path), self._unzipped)
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        self._callbacks = callbacks  # ctypes callbacks must outlive the instance
+        _INSTANCES[self.instance] = self
         try:
             self._slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
                                     modelIdentifier=self.md.coSimulation.modelIdentifier,
                                     instanceName=self.instance)
-            self._slave.instantiate(callbacks=callbacks, loggingOn=True)
+            self._slave.instantiate(callbacks=_callbacks(), loggingOn=True)
         except Exception as e:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
         self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
 
-    def _last_log(self):
-        for label, text in reversed(self.log):
-            if label in ("ERROR", "FATAL", "DISCARD", "WARNING"):
-                return f": {text}"
-        return f": {self.log[-1][1]}" if self.log else ""
+    def _last_log(self, since=0):
+        """': message' of the FMU's own account of a failure logged since index `since`.
+
+        An ERROR line is preferred: wrappers such as pythonfmu's follow the model's own message
+        with a generic FATAL one.
+        """
+        recent = self.log[since:]
+        for wanted in (("ERROR",), ("FATAL", "DISCARD", "WARNING"), None):
+            for label, text in reversed(recent):
+                if wanted is None or label in wanted:
+                    return ": " + " ".join(text.split())
+        return ""
 
     def call(self, function, *args, time=None, **kwargs):
         """Call an fmpy method; on a failed status raise CosimError naming the FMU, the time and its log."""
@@ -199,6 +227,7 @@ class FMU:
         from fmpy.fmi1 import FMICallException
 
         def guarded(*args, **kwargs):
+            since = len(self.log)
             try:
                 return function(*args, **kwargs)
             except FMICallException as e:
@@ -206,7 +235,7 @@ class FMU:
                 t = args[0] if name == "doStep" else time
                 when = f" at t = {t:.6g} s" if t is not None else ""
                 raise CosimError(f"{self.instance}: {name} returned {_STATUS[e.status].lower()}{when}"
-                                 f"{self._last_log()}") from None
+                                 f"{self._last_log(since)}") from None
         return guarded
 
     def free(self):
@@ -221,6 +250,8 @@ class FMU:
                 self._slave.freeInstance()
             finally:
                 self._slave = None
+        if _INSTANCES.get(self.instance) is self:
+            del _INSTANCES[self.instance]
         if self._unzipped:
             shutil.rmtree(self._unzipped, ignore_errors=True)
             self._unzipped = None

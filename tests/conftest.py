@@ -1,0 +1,11 @@
+import pytest
+
+from hydraulic_vsc import build
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """The project's two FMUs, built once per test session with the real pythonfmu builder."""
+    out = tmp_path_factory.mktemp("fmus")
+    build.ensure_built(out, force=True)
+    return out

@@ -1,0 +1,76 @@
+"""The control law against eq (22) worked by hand, and against the plant's own physics (Proposition 2)."""
+import math
+
+import pytest
+
+from controller import ControllerParameters, control, gamma, xi
+from plant import PlantParameters, derivatives
+
+G = 0.61 * 2.75e-2 * math.sqrt(2 / 847)
+A = 6.33e-4
+PS = 2650 * 6894.757293168
+
+
+def test_eq22_by_hand_rate_form():
+    p = ControllerParameters(K_sigma=2000.0)
+    cmd = control(p, F=200.0, F_d=1000.0, v=0.01, p_i=10e6, p_o=8e6)
+    # sigma < 0 and v > 0: the bracket is positive, so xi takes the extension branch
+    xi_ext = A * G * math.sqrt(PS - 10e6) + A * G * math.sqrt(8e6)
+    R = (0.33e-4 / 689e6) * 2000.0          # -C gamma with gamma = K_sigma sgn(-800) = -2000 N/s
+    assert cmd.sigma == -800.0
+    assert cmd.xi == pytest.approx(xi_ext, rel=1e-12)
+    assert cmd.u_c == pytest.approx(2 * A * A * 0.01 / (12e-5 * xi_ext), rel=1e-12)
+    assert cmd.u_n == pytest.approx(R / (12e-5 * xi_ext), rel=1e-12)
+    assert cmd.u == pytest.approx(cmd.u_c + cmd.u_n, rel=1e-15)
+
+
+def test_retraction_branch_and_printed_form():
+    p = ControllerParameters(K_sigma=5e-8, gain_form=2)
+    cmd = control(p, F=1500.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
+    xi_ret = A * G * math.sqrt(10e6) + A * G * math.sqrt(PS - 8e6)
+    assert cmd.xi == pytest.approx(xi_ret, rel=1e-12)
+    assert cmd.u_n == pytest.approx(-5e-8 / (12e-5 * xi_ret), rel=1e-12)   # R = -gamma, as printed
+    assert cmd.u_c == 0.0
+
+
+@pytest.mark.parametrize("law,extra,expected", [
+    (1, {}, -2000.0),
+    (2, {"K_p": 2.0}, -2000.0 - 2.0 * 800),
+    (3, {"alpha": 0.5}, -2000.0 * math.sqrt(800)),
+])
+def test_reaching_laws(law, extra, expected):
+    assert gamma(ControllerParameters(reaching_law=law, K_sigma=2000.0, **extra), -800.0) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("law,extra", [(1, {}), (2, {"K_p": 3.0}), (3, {"alpha": 0.4})])
+@pytest.mark.parametrize("sigma,v", [(-800.0, 0.02), (300.0, -0.01), (-50.0, -0.03)])
+def test_proposition_2_rate_form_gives_sigma_dot_minus_gamma(law, extra, sigma, v):
+    """With a static valve (x_sp = k_sp u), the plant's own dF/dt under eq (22) is -gamma(sigma)."""
+    c = ControllerParameters(reaching_law=law, K_sigma=2000.0, u_max=1e9, **extra)
+    P = PlantParameters(dp_lam=1e-9)   # the controller assumes the unregularised orifice law
+    p_i, p_o, F_d = 10e6, 8e6, 1000.0
+    F = P.A_i * p_i - P.A_o * p_o
+    cmd = control(c, F=F, F_d=F + sigma, v=v, p_i=p_i, p_o=p_o)
+    _, _, dp_i, dp_o, _ = derivatives(P, (0.0, v, p_i, p_o, P.k_sp * cmd.u), cmd.u, valve_dynamics=False)
+    F_dot = P.A_i * dp_i - P.A_o * dp_o
+    assert F_dot == pytest.approx(-gamma(c, -sigma), rel=1e-6)
+
+
+def test_guard_and_saturation():
+    p = ControllerParameters()
+    floor = 0.05 * G * 2 * A * math.sqrt(PS / 2)
+    # extension with the inlet at supply and the outlet at return: xi would be 0
+    assert xi(p, PS, 0.0, extending=True) == pytest.approx(floor)
+    assert xi(p, PS + 1e6, -1e5, extending=True) == pytest.approx(floor)  # measurements beyond the rails
+    cmd = control(p, F=0.0, F_d=1000.0, v=5.0, p_i=PS, p_o=0.0)
+    assert cmd.u == p.u_max and math.isfinite(cmd.u_c)
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    ({"reaching_law": 4}, "reaching_law"), ({"reaching_law": 3, "alpha": 1.0}, "alpha"),
+    ({"reaching_law": 3, "alpha": 0.0}, "alpha"), ({"K_sigma": -1.0}, "K_sigma"), ({"beta": 0.0}, "beta"),
+    ({"V_i": math.nan}, "V_i"), ({"gain_form": 3}, "gain_form"),
+])
+def test_invalid_parameters(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        ControllerParameters(**kwargs).validate()

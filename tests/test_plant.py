@@ -1,0 +1,133 @@
+"""The plant model against hand-worked values and a tight-tolerance Radau reference; the FMU against the model."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hydraulic_vsc.master import FMU
+from plant import HydraulicActuator, PlantParameters, derivatives, signed_root
+
+P = PlantParameters()
+
+
+def test_derivatives_by_hand():
+    # x_sp = 1e-5 m (extension), p_i = 10 MPa, p_o = 8 MPa, v = 0.01 m/s, x = 1 mm
+    y = (1e-3, 0.01, 10e6, 8e6, 1e-5)
+    g = 0.61 * 2.75e-2 * math.sqrt(2 / 847)
+    q_i = g * 1e-5 * math.sqrt(P.p_s - 10e6)
+    q_o = g * 1e-5 * math.sqrt(8e6)
+    dx, dv, dp_i, dp_o, dx_sp = derivatives(P, y, u=0.5)
+    assert dx == 0.01
+    assert dv == pytest.approx((6.33e-4 * 2e6 - 1000 * 0.01 - 75e3 * 1e-3) / 12, rel=1e-12)
+    # the regularisation changes sqrt(dp) by (dp_lam/dp)^2/4 < 1e-5 relative at these pressure drops
+    assert dp_i == pytest.approx(689e6 / 0.33e-4 * (q_i - 6.33e-4 * 0.01), rel=1e-6)
+    assert dp_o == pytest.approx(689e6 / 0.33e-4 * (-q_o + 6.33e-4 * 0.01), rel=1e-6)
+    assert dx_sp == pytest.approx((12e-5 * 0.5 - 1e-5) / 0.035, rel=1e-12)
+
+
+def test_retraction_and_reversed_flow():
+    # retraction: oil leaves the inlet chamber to return, supply fills the outlet chamber
+    _, _, dp_i, dp_o, _ = derivatives(P, (0, 0, 10e6, 8e6, -1e-5), 0.0)
+    assert dp_i < 0 and dp_o > 0
+    # a chamber above supply pressure pushes oil back into the supply: the flow reverses
+    _, _, dp_i, _, _ = derivatives(P, (0, 0, P.p_s + 1e6, 8e6, 1e-5), 0.0)
+    assert dp_i < 0
+    assert signed_root(-4e6, 1e4) == pytest.approx(-2000, rel=2e-6)  # (dp_lam/dp)^2/4 = 1.6e-6
+    assert signed_root(0.0, 1e4) == 0.0
+
+
+def test_hydraulic_mode_frequency():
+    # linearise the model numerically at rest: the oscillatory pair is the ~188 Hz mode of Table 1
+    y0 = np.array([0, 0, P.p_s / 2, P.p_s / 2, 0.0])
+    eps = np.array([1e-7, 1e-5, 1.0, 1.0, 1e-9])
+    J = np.column_stack([(np.array(derivatives(P, y0 + e, 0.0)) - np.array(derivatives(P, y0 - e, 0.0))) / (2 * e[i])
+                         for i, e in enumerate(np.diag(eps))])
+    f = np.abs(np.linalg.eigvals(J).imag).max() / (2 * math.pi)
+    k_h = P.beta * (P.A_i ** 2 / P.V_i + P.A_o ** 2 / P.V_o)
+    assert f == pytest.approx(math.sqrt((k_h + P.k_e) / P.m_a - (P.d / (2 * P.m_a)) ** 2) / (2 * math.pi), rel=1e-3)
+    assert 180 < f < 195
+
+
+def commands(h, n, seed=1):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * h
+    return 0.3 * np.sin(2 * np.pi * 3 * t) + 0.2 * rng.uniform(-1, 1, n)
+
+
+def reference(us, h, valve_dynamics):
+    """scipy's DOP853 (8th order) at rtol 1e-11, restarted at every command change.
+
+    An explicit method of another order and implementation than the model's; Radau at rtol 1e-10
+    gives the same reference to 1e-7 of range but takes a minute here.
+    """
+    y = [0.0, 0.0, P.p_s / 2, P.p_s / 2, 0.0]
+    out = [list(y)]
+    for u in us:
+        if not valve_dynamics:
+            y[4] = P.k_sp * u
+        sol = solve_ivp(lambda t, s: derivatives(P, s, u, valve_dynamics), (0, h), y, method="DOP853",
+                        rtol=1e-11, atol=[1e-14, 1e-12, 1e-4, 1e-4, 1e-16])
+        y = list(sol.y[:, -1])
+        out.append(list(y))
+    out = np.array(out)
+    F = P.A_i * out[:, 2] - P.A_o * out[:, 3]
+    return np.column_stack([F, out])
+
+
+def run_model(us, h, valve_dynamics):
+    m = HydraulicActuator(P, valve_dynamics=valve_dynamics, tolerance=1e-6)
+    rows = []
+    for u in [*us, None]:
+        o = m.outputs
+        rows.append([o["F"], o["x"], o["v"], o["p_i"], o["p_o"], o["x_sp"]])
+        if u is not None:
+            m.set_command(u)
+            m.advance(h)
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("valve_dynamics", [True, False])
+@pytest.mark.parametrize("h", [0.003, 0.0005])
+def test_accuracy_against_reference(h, valve_dynamics):
+    n = int(round(0.6 / h))
+    us = commands(h, n)
+    ref = reference(us, h, valve_dynamics)
+    got = run_model(us, h, valve_dynamics)
+    cols = [0, 1, 2, 3, 4] if valve_dynamics else [0, 1, 2, 3]  # a static spool is k_sp u, not integrated
+    err = np.abs(got[:, cols] - ref[:, cols]).max(axis=0) / np.ptp(ref[:, cols], axis=0)
+    assert err.max() < 1e-3, err
+
+
+def test_fmu_matches_model(fmu_dir):
+    """The FMU wrapper adds nothing: stepping it gives the module's numbers."""
+    h, us = 0.003, commands(0.003, 100, seed=2)
+    fmu = FMU(fmu_dir / "HydraulicActuator.fmu", "plant")
+    fmu.instantiate(0.0, 1.0)
+    try:
+        fmu.set(["tolerance"], [1e-6])
+        fmu.call("enterInitializationMode")
+        fmu.call("exitInitializationMode")
+        names = ["F", "x", "v", "p_i", "p_o", "x_sp"]
+        read, write, step = fmu.real_reader(names), fmu.real_writer(["u"]), fmu.stepper()
+        rows = [read()]
+        for k, u in enumerate(us):
+            write([u])
+            step(k * h, h)
+            rows.append(read())
+    finally:
+        fmu.free()
+    assert np.array_equal(np.array(rows), run_model(us, h, True))
+
+
+def test_invalid_parameters_are_named():
+    for name, value in (("beta", 0.0), ("V_i", 0.0), ("m_a", -1.0), ("rho", math.nan), ("p_s", math.inf)):
+        with pytest.raises(ValueError, match=name):
+            HydraulicActuator(PlantParameters(**{name: value}))
+
+
+def test_blow_up_is_an_error_not_nan():
+    m = HydraulicActuator(P)
+    m.set_command(math.nan)
+    with pytest.raises(ArithmeticError):
+        m.advance(0.003)

@@ -59,7 +59,7 @@ def reference(us, h, valve_dynamics):
     """scipy's DOP853 (8th order) at rtol 1e-11, restarted at every command change.
 
     An explicit method of another order and implementation than the model's; Radau at rtol 1e-10
-    gives the same reference to 1e-7 of range but takes a minute here.
+    gives the same reference to 1e-9 of each output's range (measured) but takes a minute here.
     """
     y = [0.0, 0.0, P.p_s / 2, P.p_s / 2, 0.0]
     out = [list(y)]

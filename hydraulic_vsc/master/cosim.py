@@ -112,7 +112,6 @@ class CoSimulation:
                 self.parameters[name] = parse_value(value, var)
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
-        self.order = self._feedthrough_order()
 
     def _var(self, name, causality):
         instance, variable = split(name)
@@ -120,7 +119,7 @@ class CoSimulation:
             raise CosimError(f"'{name}': no FMU instance '{instance}' (have {', '.join(self.fmus)})")
         return self.fmus[instance].variable(variable, causality)
 
-    def _feedthrough_order(self):
+    def feedthrough_order(self):
         """Instances sorted so that a direct-feedthrough source comes before its destinations."""
         feeds = {name: fmu.feedthrough() for name, fmu in self.fmus.items()}
         after = {name: set() for name in self.fmus}  # instance -> instances it must follow
@@ -145,15 +144,16 @@ class CoSimulation:
         if coupling not in COUPLINGS:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
         n = check_time_grid(step, start_time, stop_time)
+        order = self.feedthrough_order() if coupling == "gauss-seidel" else list(self.fmus)
         try:
-            return self._run(n, step, start_time, stop_time, coupling)
+            return self._run(order, n, step, start_time, stop_time, coupling)
         finally:
             for fmu in self.fmus.values():
                 fmu.free()
 
-    def _run(self, n, h, t0, stop_time, coupling):
+    def _run(self, order, n, h, t0, stop_time, coupling):
         columns, ports = [], []
-        for inst in self.order:
+        for inst in order:
             fmu = self.fmus[inst]
             fmu.instantiate(t0, stop_time)
             ins = [x for x in fmu.names("input") if fmu.variables[x].type == "Real"]

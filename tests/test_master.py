@@ -1,0 +1,116 @@
+"""The generic master with small FMUs whose discrete-time answers are worked by hand."""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydraulic_vsc.master import CoSimulation, CosimError, RunFailed
+from hydraulic_vsc.master.signals import make_signal
+
+HERE = Path(__file__).parent
+HELPER = HERE.parent / "fmu_src" / "hvsc_fmi.py"
+
+
+@pytest.fixture(scope="session")
+def small(tmp_path_factory):
+    out, stage = tmp_path_factory.mktemp("small"), tmp_path_factory.mktemp("stage")
+    shutil.copy(HELPER, stage)  # pythonfmu imports the script from its own folder while building
+    for name in ("TestIntegrator", "TestGain", "TestFailing"):
+        shutil.copy(HERE / "fmus" / f"{name}.py", stage)
+        subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),
+                        "-d", str(out), str(stage / "hvsc_fmi.py")], check=True, capture_output=True, cwd=out)
+    return {n: out / f"Test{n.capitalize()}.fmu" for n in ("integrator", "gain", "failing")}
+
+
+def loop(small, **kw):
+    return CoSimulation({"int": small["integrator"], "gain": small["gain"]},
+                        [("int.y", "gain.x"), ("gain.y", "int.u")], parameters={"gain.k": -2.0}, **kw)
+
+
+def test_gauss_seidel_has_no_delay(small):
+    h, n = 0.01, 50
+    res = loop(small).run(h, n * h, coupling="gauss-seidel")
+    assert np.array_equal(res.time, h * np.arange(n + 1))          # t_k = t0 + k h, not accumulated
+    expected = (1 - 2.0 * h) ** np.arange(n + 1)                   # y_(k+1) = y_k + h (-2 y_k)
+    assert np.allclose(res["int.y"], expected, rtol=1e-12)
+    assert np.allclose(res["gain.y"], -2.0 * expected, rtol=1e-12)  # row k: the u_k that drives [t_k, t_k+h)
+    assert np.array_equal(res["int.u"], res["gain.y"])
+
+
+def test_jacobi_delays_feedthrough_by_one_step(small):
+    h, n = 0.01, 50
+    res = loop(small).run(h, n * h, coupling="jacobi")
+    y = [1.0, 1.0]                        # the gain's output after initialization is k * x_start = 0
+    for _ in range(n - 1):
+        y.append(y[-1] - 2.0 * h * y[-2])  # y_(k+1) = y_k + h (-2 y_(k-1))
+    assert np.allclose(res["int.y"], y, rtol=1e-12)
+
+
+def test_order_follows_feedthrough_not_listing(small):
+    sim = CoSimulation({"gain": small["gain"], "int": small["integrator"]},
+                       [("int.y", "gain.x"), ("gain.y", "int.u")])
+    assert sim.feedthrough_order() == ["gain", "int"]
+    sim = CoSimulation({"int": small["integrator"], "gain": small["gain"]},
+                       [("int.y", "gain.x"), ("gain.y", "int.u")])
+    assert sim.feedthrough_order() == ["gain", "int"]
+
+
+def test_algebraic_loop_is_refused(small):
+    g2 = CoSimulation({"a": small["gain"], "b": small["gain"]}, [("a.y", "b.x"), ("b.y", "a.x")])
+    with pytest.raises(CosimError, match="algebraic loop"):
+        g2.run(0.01, 0.1, coupling="gauss-seidel")
+    CoSimulation({"a": small["gain"], "b": small["gain"]}, [("a.y", "b.x"), ("b.y", "a.x")]).run(
+        0.01, 0.1, coupling="jacobi")
+
+
+@pytest.mark.parametrize("mode,status,text", [(1, "discard", "cannot step to 0.06"), (2, "fatal", "boom at 0.06")])
+def test_failing_fmu_stops_with_its_message_and_keeps_rows(small, mode, status, text):
+    sim = CoSimulation({"f": small["failing"]}, parameters={"f.mode": mode})
+    with pytest.raises(RunFailed) as e:
+        sim.run(0.01, 1.0)
+    msg = str(e.value)
+    assert msg.startswith(f"f: doStep returned {status} at t = 0.05 s") and text in msg  # the step from 0.05
+    res = e.value.results
+    assert not res.complete and len(res.time) == 6 and np.allclose(res["f.t"], res.time)
+
+
+@pytest.mark.parametrize("connections,pattern", [
+    ([("int.y", "gain.nope")], "no variable 'nope'"),
+    ([("int.u", "gain.x")], "int.u is input, expected output"),
+    ([("int.y", "gain.x"), ("gain.y", "gain.x")], "driven twice"),
+    ([("nobody.y", "gain.x")], "no FMU instance 'nobody'"),
+])
+def test_bad_connections(small, connections, pattern):
+    with pytest.raises(CosimError, match=pattern):
+        CoSimulation({"int": small["integrator"], "gain": small["gain"]}, connections)
+
+
+@pytest.mark.parametrize("args,pattern", [((0.0, 1.0), "step must be > 0"), ((-0.1, 1.0), "step must be > 0"),
+                                          ((0.01, -1.0), "must be after start"), ((float("nan"), 1.0), "finite"),
+                                          ((2.0, 1.0), "longer than")])
+def test_bad_time_grid(small, args, pattern):
+    with pytest.raises(CosimError, match=pattern):
+        loop(small).run(*args)
+
+
+def test_signals_by_hand(tmp_path):
+    (tmp_path / "t.csv").write_text("time,value\n0,0\n1,10\n3,-10\n")
+    step = make_signal({"type": "step", "time": 5, "initial": 0, "final": 1000}, "s")
+    ramp = make_signal({"type": "ramp", "start_time": 1, "duration": 2, "final": 4}, "r")
+    sine = make_signal({"type": "sine", "amplitude": 2, "frequency": 0.25, "offset": 1, "start_time": 1}, "w")
+    lin = make_signal({"type": "table", "file": "t.csv"}, "t", tmp_path)
+    hold = make_signal({"type": "table", "file": "t.csv", "interpolation": "hold"}, "t", tmp_path)
+    assert [step(4.999), step(5.0)] == [0.0, 1000.0]
+    assert [ramp(0.5), ramp(2.0), ramp(9.0)] == [0.0, 2.0, 4.0]
+    assert [sine(0.0), sine(2.0)] == [1.0, pytest.approx(3.0)]
+    assert [lin(0.5), lin(2.0), lin(9.0)] == [5.0, 0.0, -10.0]
+    assert [hold(0.5), hold(2.0), hold(-1.0)] == [0.0, 10.0, 0.0]
+    for spec, pattern in (({"type": "pulse"}, "needs a 'type'"), ({"type": "step", "time": 1}, "needs 'final'"),
+                          ({"type": "step", "time": "x", "final": 1}, "finite number"),
+                          ({"type": "step", "time": 1, "final": 1, "extra": 2}, "unknown key"),
+                          ({"type": "table", "file": "missing.csv"}, "cannot read table")):
+        with pytest.raises(ValueError, match=pattern):
+            make_signal(spec, "s", tmp_path)

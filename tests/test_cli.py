@@ -1,0 +1,86 @@
+"""The command line as a user runs it: real processes, real files."""
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hydraulic_vsc import api
+
+
+def cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def test_run_baseline_writes_csv(tmp_path, fmu_dir):
+    done = cli("run", "--build-dir", str(fmu_dir), "--out", "r.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "r.csv") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    for name in ("time", "plant.F", "plant.x", "plant.v", "plant.p_i", "plant.p_o", "plant.x_sp", "plant.u",
+                 "controller.u", "controller.u_c", "controller.u_n", "controller.sigma", "controller.F_d"):
+        assert name in header
+    data = np.array(rows[1:], dtype=float)
+    assert len(data) == 3334 and data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(9.999)
+    t, F_d = data[:, 0], data[:, header.index("controller.F_d")]
+    assert np.all(F_d[t < 5] == 0) and np.all(F_d[t >= 5] == 1000)
+    assert "plant.F" in done.stdout and "real time" in done.stdout
+
+
+def test_set_swap_and_api_agree(tmp_path, fmu_dir):
+    """--set and --plant reach the FMUs: the CLI's CSV equals an API run with the same settings."""
+    done = cli("run", "--build-dir", str(fmu_dir), "--plant", str(fmu_dir / "HydraulicActuator.fmu"),
+               "--set", "plant.valve_dynamics=false", "--set", "controller.K_sigma=3000", "--stop-time", "5.6",
+               "--out", "r.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    data = np.genfromtxt(tmp_path / "r.csv", delimiter=",", names=True, deletechars="")
+    res = api.run(set={"plant.valve_dynamics": False, "controller.K_sigma": 3000.0}, stop_time=5.6,
+                  build_dir=fmu_dir)
+    assert np.allclose(data["plant.F"], res["plant.F"], rtol=0, atol=1e-9)
+    default = api.run(stop_time=5.6, build_dir=fmu_dir)
+    assert np.abs(default["plant.F"] - res["plant.F"]).max() > 10
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--set", "plant.beta=-1"], "plant.beta must be >= 0"),
+    (["--set", "plant.beta=nan"], "plant.beta must be finite"),
+    (["--set", "plant.V_i=0"], "V_i must be > 0"),
+    (["--set", "plant.m_a=-3"], "plant.m_a must be >= 0"),
+    (["--set", "controller.reaching_law=4"], "reaching_law must be <= 3"),
+    (["--set", "controller.reaching_law=3", "--set", "controller.alpha=1"], "alpha must lie in (0, 1)"),
+    (["--set", "plant.bogus=1"], "has no variable 'bogus'"),
+    (["--set", "controller.gain_form=1.5"], "is Integer"),
+    (["--set", "plant.valve_dynamics=maybe"], "is Boolean"),
+    (["--plant", "missing.fmu"], "FMU file not found"),
+    (["--plant", "notanfmu.fmu"], "not a readable FMU"),
+    (["--controller", "PLANT"], "controller.F is output, expected input"),
+    (["--step", "0"], "step must be > 0"),
+    (["--step", "-0.001"], "step must be > 0"),
+    (["--stop-time", "-1"], "must be after start time"),
+    (["nosuch.json"], "scenario not found"),
+    (["bad.json"], "not valid JSON"),
+])
+def test_bad_input_one_line_error(tmp_path, fmu_dir, args, message):
+    (tmp_path / "notanfmu.fmu").write_text("hello")
+    (tmp_path / "bad.json").write_text("{oops")
+    args = [str(fmu_dir / "HydraulicActuator.fmu") if a == "PLANT" else a for a in args]
+    done = cli("run", "--build-dir", str(fmu_dir), "--out", "r.csv", *args, cwd=tmp_path)
+    assert done.returncode in (1, 2)
+    lines = done.stderr.strip().splitlines()
+    assert lines[-1].startswith("hydraulic-vsc:") and message in lines[-1], done.stderr
+    assert "Traceback" not in done.stderr and not (tmp_path / "r.csv").exists()
+
+
+def test_build_and_info(tmp_path):
+    done = cli("build", "--out-dir", "b", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "b" / "HydraulicActuator.fmu").is_file() and (tmp_path / "b" / "VSCForceController.fmu").is_file()
+    info = cli("info", "b/VSCForceController.fmu", cwd=tmp_path)
+    assert info.returncode == 0 and "K_sigma" in info.stdout and "sigma" in info.stdout
+    for fmu in ("HydraulicActuator", "VSCForceController"):
+        check = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", f"b/{fmu}.fmu"],
+                               capture_output=True, text=True, cwd=tmp_path)
+        assert "No problems found" in check.stdout, check.stdout + check.stderr

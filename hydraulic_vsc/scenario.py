@@ -3,7 +3,6 @@
 An FMU entry is either the model identifier of one of the project's FMUs ("HydraulicActuator",
 "VSCForceController"), built on demand, or a path to an .fmu file relative to the scenario's folder.
 """
-import copy
 import json
 from dataclasses import dataclass, field
 from importlib import resources
@@ -28,9 +27,6 @@ class Scenario:
     coupling: str = "gauss-seidel"
     description: str = ""
     folder: Path = Path(".")
-
-    def copy(self):
-        return copy.deepcopy(self)
 
 
 def shipped():

@@ -2,6 +2,7 @@
 import csv
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,3 +85,9 @@ def test_build_and_info(tmp_path):
         check = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", f"b/{fmu}.fmu"],
                                capture_output=True, text=True, cwd=tmp_path)
         assert "No problems found" in check.stdout, check.stdout + check.stderr
+        fmutool = Path(sys.executable).with_name("fmutool")
+        if fmutool.exists():  # fmu-manipulation-toolbox, a test dependency
+            check = subprocess.run([str(fmutool), "-input", f"b/{fmu}.fmu", "-check"], capture_output=True,
+                                   text=True, cwd=tmp_path)
+            out = check.stdout + check.stderr
+            assert "No semantic error" in out and "compliant with FMI-2.0" in out and "ERROR" not in out, out

@@ -3,6 +3,7 @@
 Exit status: 0 done, 1 the run failed part-way (the rows computed so far are written), 2 bad input.
 """
 import argparse
+import os
 import sys
 import time
 
@@ -125,5 +126,15 @@ def main(argv=None):
     return 0
 
 
+def entry():
+    """Console entry point. Exits without interpreter finalization: after pythonfmu FMUs have been
+    freed, finalization can abort the process with heap corruption (seen often here, in glibc's free);
+    the results are written and closed by then."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -161,6 +161,7 @@ class CoSimulation:
             ports.append((inst, ins, outs))
             columns += [f"{inst}.{x}" for x in ins + outs]
         index = {name: i for i, name in enumerate(columns)}
+        source_of = {dest: source for source, dest in self.connections}
         values = [0.0] * len(columns)
         rows = np.empty((n + 1, len(columns)))
         times = t0 + h * np.arange(n + 1)
@@ -172,11 +173,10 @@ class CoSimulation:
                        for i, var in [split(name)] if i == inst}
                 fmu.set(list(own), list(own.values()), time=t0)
                 fmu.call("enterInitializationMode", time=t0)
-                driven = [x for x in ins if f"{inst}.{x}" in self.signals or
-                          any(d == f"{inst}.{x}" for _, d in self.connections)]
-                sources = [index[s] if s is not None else self.signals[f"{inst}.{x}"]
-                           for x in driven
-                           for s in [next((a for a, d in self.connections if d == f"{inst}.{x}"), None)]]
+                driven = [x for x in ins if f"{inst}.{x}" in self.signals or f"{inst}.{x}" in source_of]
+                # a column index for a connected input, the signal function for the others
+                sources = [index[source_of[f"{inst}.{x}"]] if f"{inst}.{x}" in source_of
+                           else self.signals[f"{inst}.{x}"] for x in driven]
                 fmu.set(driven, [values[i] if isinstance(i, int) else i(t0) for i in sources], time=t0)
                 fmu.call("exitInitializationMode", time=t0)
                 free_inputs = [x for x in ins if x not in driven]

@@ -1,9 +1,12 @@
-"""What pythonfmu leaves out of a model description: units, ranges, dependencies, initial unknowns.
+"""What pythonfmu leaves out of a model description (units, ranges, dependencies, initial unknowns),
+and a guard against its error path.
 
 Bundled into both FMUs (a module name of its own, since FMUs share sys.modules in a process).
 The slaves declare their variables through `DescribedSlave.declare`, which registers the
 pythonfmu variable and remembers the attributes that `to_xml` adds.
 """
+import ctypes
+import functools
 from dataclasses import fields
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
@@ -11,8 +14,41 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
 
 _TYPES = {float: Real, int: Integer, bool: Boolean}
 
+# The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
+_CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
+              "terminate", "get_real", "get_integer", "get_boolean", "get_string",
+              "set_real", "set_integer", "set_boolean", "set_string")
+
+
+def _survive_fatal(method):
+    """Keep the slave valid after pythonfmu's Fatal path.
+
+    On an exception, pythonfmu's PySlaveInstance releases the slave, its class and its log queue in
+    its exception handler and again when the instance is freed (cleanPyObject runs twice and keeps
+    the pointers), leaving dangling objects that crash the host's garbage collector later (seen here
+    in a core dump: a VSCForceController instance with a freed attribute). One extra reference
+    each, taken once per exception, keeps them alive: a small leak per failed instance.
+    """
+    @functools.wraps(method)
+    def guarded(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException as e:
+            if not getattr(e, "_hvsc_kept", False):  # nested guarded calls take the references once
+                for obj in (self, type(self), self.log_queue):
+                    ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+                e._hvsc_kept = True
+            raise
+    return guarded
+
 
 class DescribedSlave(Fmi2Slave):
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        for name in _CALLBACKS:
+            if name in cls.__dict__:
+                setattr(cls, name, _survive_fatal(cls.__dict__[name]))
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._extra = {}          # variable name -> dict of unit / min / max
@@ -85,3 +121,7 @@ class DescribedSlave(Fmi2Slave):
             structure.append(outputs)
             structure.append(initial)
         return root
+
+
+for _name in _CALLBACKS:  # the callbacks that DescribedSlave inherits from Fmi2Slave
+    setattr(DescribedSlave, _name, _survive_fatal(getattr(Fmi2Slave, _name)))

@@ -3,7 +3,7 @@ from pythonfmu import DefaultExperiment, Fmi2Causality as C
 from pythonfmu.enums import Fmi2Status
 
 from hvsc_fmi import DescribedSlave
-from hvsc_plant import HydraulicActuator as Model, PlantParameters
+from hvsc_plant import DEFAULT_TOLERANCE, HydraulicActuator as Model, PlantParameters
 
 OUTPUTS = (("F", "N", "net hydraulic force on the piston, A_i p_i - A_o p_o"),
            ("x", "m", "piston position"),
@@ -23,7 +23,7 @@ class HydraulicActuator(DescribedSlave):
         self.x0, self.v0 = 0.0, 0.0
         self.p_i0 = self.p_o0 = 0.5 * (self.params.p_s + self.params.p_e)
         self.valve_dynamics = True
-        self.tolerance = 1e-6
+        self.tolerance = DEFAULT_TOLERANCE
         self.u = 0.0
         self._model = None
         self.declare("u", float, C.input, "valve command (spool travel x_sp = k_sp u)", unit="1", start=0.0,

@@ -32,7 +32,6 @@ class DormandPrince:
         self.atol = tuple(atol)
         self.max_steps = max_steps
         self.h = None
-        self.steps = 0  # accepted steps since construction, for cost accounting
 
     def integrate(self, f, y, span):
         n = len(y)
@@ -60,7 +59,6 @@ class DormandPrince:
             if err <= 1.0:
                 t += h
                 y, k1 = y_new, k7
-                self.steps += 1
                 if not last:
                     self.h = h
             if err <= 1.0 and last:

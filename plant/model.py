@@ -11,6 +11,8 @@ import math
 from .integrator import DormandPrince
 from .parameters import PlantParameters
 
+DEFAULT_TOLERANCE = 1e-6  # integrator rtol: 2.4e-5 of each output's range at 3 ms measured, tests hold < 1e-3
+
 
 def signed_root(dp: float, dp_lam: float) -> float:
     """sign(dp) sqrt(|dp|), regularised below dp_lam [Pa] to a linear law.
@@ -64,7 +66,7 @@ class HydraulicActuator:
     """
 
     def __init__(self, params: PlantParameters, x0=0.0, v0=0.0, p_i0=None, p_o0=None,
-                 valve_dynamics=True, tolerance=1e-7):
+                 valve_dynamics=True, tolerance=DEFAULT_TOLERANCE):
         params.validate()
         self.params = params
         self.valve_dynamics = bool(valve_dynamics)
@@ -81,14 +83,16 @@ class HydraulicActuator:
         self.u = float(u)
         if not self.valve_dynamics:
             self.y = self.y[:4] + (self.params.k_sp * self.u,)
+        self._update_outputs()
 
     def advance(self, h: float) -> None:
         """Integrate over h [s] with the command held. Raises ArithmeticError if the state blows up."""
         p, u, vd = self.params, self.u, self.valve_dynamics
         self.y = self._solver.integrate(lambda y: derivatives(p, y, u, vd), self.y, h)
+        self._update_outputs()
 
-    @property
-    def outputs(self):
-        """Dict of F [N], x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m]."""
+    def _update_outputs(self):
+        # outputs: F [N], x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m] of the current state. Made once
+        # per state change, because an FMU reads them one by one, several per exchange step.
         x, v, p_i, p_o, x_sp = self.y
-        return dict(F=force(self.params, p_i, p_o), x=x, v=v, p_i=p_i, p_o=p_o, x_sp=x_sp)
+        self.outputs = dict(F=force(self.params, p_i, p_o), x=x, v=v, p_i=p_i, p_o=p_o, x_sp=x_sp)

@@ -17,6 +17,7 @@ each output as read for that exchange.
 """
 import math
 from dataclasses import dataclass, field
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -25,6 +26,17 @@ from .fmu import FMU, parse_value
 from .signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+class _Port(NamedTuple):
+    """One FMU as the stepping loop sees it: column indices, ready-made FMI accessors."""
+    inputs: list        # column index of each driven input
+    sources: list       # for each driven input: a column index (connection) or a function of t (signal)
+    write: Callable     # sets the driven inputs, or None
+    outputs: slice      # the FMU's output columns, or None
+    read: Callable      # reads the outputs, or None
+    feeds: bool         # gauss-seidel: some output depends directly on inputs, read it again after setting them
+    step: Callable      # doStep(t, h)
 
 
 class RunFailed(CosimError):
@@ -183,37 +195,37 @@ class CoSimulation:
                 if free_inputs:  # undriven inputs keep their start values; record them once
                     for x, v in zip(free_inputs, fmu.real_reader(free_inputs)()):
                         values[index[f"{inst}.{x}"]] = v
-                out_slice = slice(index[f"{inst}.{outs[0]}"], index[f"{inst}.{outs[-1]}"] + 1) if outs else None
-                feeds = coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs)
-                plan.append((inst, [index[f"{inst}.{x}"] for x in driven], sources,
-                             fmu.real_writer(driven) if driven else None,
-                             out_slice, fmu.real_reader(outs) if outs else None, feeds, fmu.stepper()))
-            for _, _, _, _, out_slice, read, _, _ in plan:
-                if read:
-                    values[out_slice] = read()
+                outputs = slice(index[f"{inst}.{outs[0]}"], index[f"{inst}.{outs[-1]}"] + 1) if outs else None
+                plan.append(_Port(
+                    inputs=[index[f"{inst}.{x}"] for x in driven], sources=sources,
+                    write=fmu.real_writer(driven) if driven else None,
+                    outputs=outputs, read=fmu.real_reader(outs) if outs else None,
+                    feeds=coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs),
+                    step=fmu.stepper()))
+            reading = [p for p in plan if p.read]
+            for p in reading:
+                values[p.outputs] = p.read()
             for k in range(n + 1):
                 t = t0 + k * h
-                for inst, dest, sources, write, out_slice, read, feeds, _ in plan:
-                    if write:
-                        new = [values[s] if isinstance(s, int) else s(t) for s in sources]
-                        write(new)
-                        for i, v in zip(dest, new):
+                for p in plan:
+                    if p.write:
+                        new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
+                        p.write(new)
+                        for i, v in zip(p.inputs, new):
                             values[i] = v
-                    if feeds:
-                        values[out_slice] = read()
+                    if p.feeds:
+                        values[p.outputs] = p.read()
                 rows[k] = values
                 recorded = k + 1
                 if k == n:
                     break
-                for *_, do_step in plan:
-                    do_step(t, h)
-                for inst, _, _, _, out_slice, read, _, _ in plan:
-                    if read:
-                        values[out_slice] = read()
-                        if not math.isfinite(sum(values[out_slice])):
-                            bad = next(c for c in columns[out_slice]
-                                       if not math.isfinite(values[index[c]]))
-                            raise CosimError(f"{bad} is {values[index[bad]]} at t = {t + h:.6g} s")
+                for p in plan:
+                    p.step(t, h)
+                for p in reading:
+                    values[p.outputs] = p.read()
+                    if not math.isfinite(sum(values[p.outputs])):
+                        bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
+                        raise CosimError(f"{bad} is {values[index[bad]]} at t = {t + h:.6g} s")
         except CosimError as e:
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None

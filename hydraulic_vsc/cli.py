@@ -127,9 +127,11 @@ def main(argv=None):
 
 
 def entry():
-    """Console entry point. Exits without interpreter finalization: after pythonfmu FMUs have been
-    freed, finalization can abort the process with heap corruption (seen often here, in glibc's free);
-    the results are written and closed by then."""
+    """Console entry point. Exits without interpreter finalization, where a process that had run
+    pythonfmu FMUs aborted with glibc's "corrupted double-linked list" in 10 of 12 runs of one FMU
+    build. The cause was not found: those runs raised no exception, so it is not pythonfmu's double
+    release after a Fatal (guarded in hvsc_fmi), and it has not been reproduced since. Everything the
+    command writes is written and closed by this point."""
     code = main()
     sys.stdout.flush()
     sys.stderr.flush()

@@ -20,18 +20,19 @@ __all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "CosimError", "R
 
 def resolve_fmus(scenario, swap=None, build_dir="build"):
     """{instance: .fmu path}, building the project's FMUs when missing or stale; `swap` replaces entries."""
+    swap = swap or {}
     paths = {}
     for instance, entry in scenario.fmus.items():
-        entry = (swap or {}).get(instance) or entry
+        entry = swap.get(instance) or entry
         if not isinstance(entry, (str, os.PathLike)):
             raise CosimError(f"fmus.{instance} must be a model name or a path to an .fmu file")
         if str(entry) in builder.FMUS:
             paths[instance] = builder.ensure_built(build_dir, [str(entry)])[str(entry)][0]
-        elif instance in (swap or {}):
+        elif instance in swap:  # a swapped-in path is the user's, relative to where they are
             paths[instance] = Path(entry)
         else:
             paths[instance] = scenario.folder / entry
-    for instance in swap or {}:
+    for instance in swap:
         if instance not in scenario.fmus:
             raise CosimError(f"no FMU instance '{instance}' in the scenario (have {', '.join(scenario.fmus)})")
     return paths

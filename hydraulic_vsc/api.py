@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from . import build as builder
+from .files import atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
@@ -56,16 +57,9 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
 
 def write_csv(results: Results, path):
     """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.partial")
     data = np.column_stack([results.time] + list(results.columns.values()))
-    try:
-        with open(tmp, "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(results.names())
-            writer.writerows(data.tolist())
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise CosimError(f"cannot write {path}: {e.strerror}") from None
-    return path
+    with atomic_open(path, newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(results.names())
+        writer.writerows(data.tolist())
+    return Path(path)

@@ -11,7 +11,7 @@ from pathlib import Path
 from .master import COUPLINGS, CosimError
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
-        "coupling"}
+        "coupling", "sweep"}
 BASELINE = "baseline"
 
 
@@ -25,6 +25,7 @@ class Scenario:
     start_time: float = 0.0
     stop_time: float = 10.0
     coupling: str = "gauss-seidel"
+    sweep: dict = field(default_factory=dict)   # "instance.name", "step" or "coupling" -> [values]: a grid
     description: str = ""
     folder: Path = Path(".")
 
@@ -61,7 +62,8 @@ def _parse(text, folder, label):
     unknown = set(data) - KEYS
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
-    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict)):
+    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
+                      ("sweep", dict)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):
@@ -69,6 +71,9 @@ def _parse(text, folder, label):
     if not all(isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c)
                for c in data.get("connections", [])):
         raise CosimError(f"scenario {label}: each connection must be [\"a.output\", \"b.input\"]")
+    for name, values in data.get("sweep", {}).items():
+        if not isinstance(values, list) or not values:
+            raise CosimError(f"scenario {label}: sweep.{name} must be a non-empty array of values")
     if data.get("coupling", "gauss-seidel") not in COUPLINGS:
         raise CosimError(f"scenario {label}: coupling must be one of {', '.join(COUPLINGS)}")
     return Scenario(folder=folder, **{k: v for k, v in data.items()})

@@ -1,0 +1,122 @@
+"""Step-response metrics of a force-control run, computed from the recorded signals after the reference step.
+
+All times are measured from the step time t_0 (the first sample where F_d differs from its initial value);
+sigma_0 is sigma = F - F_d at t_0 and the step is dF_d = F_d(end) - F_d(before t_0). "The last second" is
+the window [t_end - window, t_end], clipped to the span after the step.
+
+reaching_time_s       first time sigma reaches the surface: sigma changes sign (linear interpolation
+                      between samples); None if it never does
+band_time_s           first time |sigma| <= 5 % of |sigma_0|; None if never
+rise_time_s           time from F crossing 10 % to crossing 90 % of the way from F(t_0) to F_d(end)
+overshoot_pct         largest excursion of F beyond F_d(end), in % of |dF_d|; 0 if F never passes it
+steady_state_error_N  mean |F - F_d| over the last second
+chattering_rms_N      RMS of the ripple of sigma over the last second: sigma minus its least-squares
+                      straight line, so a constant offset (steady_state_error_N) or a slow drift is not
+                      counted as chattering
+chattering_freq_Hz    dominant frequency of that ripple (peak of its Hann-windowed spectrum, refined by a
+                      parabola through the three bins around it); None when the ripple is below
+                      1e-6 |dF_d| (no chattering to speak of)
+control_activity      total variation of u from the sample before the step to the end, per second of the
+                      span after the step [1/s]: sum |u_k - u_(k-1)| / (t_end - t_0)
+"""
+import math
+
+import numpy as np
+
+from ..master import CosimError
+
+NAMES = ("reaching_time_s", "band_time_s", "rise_time_s", "overshoot_pct", "steady_state_error_N",
+         "chattering_rms_N", "chattering_freq_Hz", "control_activity")
+BAND = 0.05
+QUIET = 1e-6
+
+
+def _first_crossing(t, y, level):
+    """First time y reaches `level` from below (linear interpolation), or None."""
+    above = np.flatnonzero(y >= level)
+    if not len(above):
+        return None
+    k = above[0]
+    if k == 0 or y[k] == y[k - 1]:
+        return float(t[k])
+    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - y[k - 1]) / (y[k] - y[k - 1]))
+
+
+def step_index(F_d):
+    changed = np.flatnonzero(F_d != F_d[0])
+    if not len(changed):
+        raise CosimError("the reference F_d never changes: the step metrics need a reference step")
+    return changed[0]
+
+
+def ripple(t, y):
+    """y minus its least-squares straight line over t."""
+    return y - np.polyval(np.polyfit(t - t[0], y, 1), t - t[0])
+
+
+def dominant_frequency(t, y):
+    """Frequency [Hz] of the largest peak of y's Hann-windowed spectrum (y uniformly sampled), or None."""
+    n = len(y)
+    if n < 4:
+        return None
+    spectrum = np.abs(np.fft.rfft(y * np.hanning(n)))
+    k = 1 + int(np.argmax(spectrum[1:]))
+    shift = 0.0
+    if 1 <= k < len(spectrum) - 1:   # the Hann window makes the peak's log-magnitude close to a parabola
+        a, b, c = np.log(spectrum[k - 1:k + 2] + 1e-300)
+        if a - 2 * b + c < 0:
+            shift = 0.5 * (a - c) / (a - 2 * b + c)
+    return float((k + shift) / (n * (t[1] - t[0])))
+
+
+def compute(t, F, F_d, u, sigma=None, window=1.0):
+    """The metrics of NAMES as a dict of floats (None where undefined), from 1-D arrays on one time grid."""
+    t, F, F_d, u = (np.asarray(a, dtype=float) for a in (t, F, F_d, u))
+    for name, a in (("F", F), ("F_d", F_d), ("u", u), ("sigma", sigma)):
+        if a is None:
+            continue
+        if np.shape(a) != t.shape:
+            raise CosimError(f"metrics: {name} has {np.size(a)} samples, time has {t.size}")
+        if not np.all(np.isfinite(a)):
+            raise CosimError(f"metrics: {name} is not finite everywhere")
+    sigma = F - F_d if sigma is None else np.asarray(sigma, dtype=float)
+    k0 = step_index(F_d)
+    t0, target, before = t[k0], F_d[-1], F_d[0]
+    dF = target - before
+    ts, Fs, ss = t[k0:] - t0, F[k0:], sigma[k0:]
+    if len(ts) < 2:
+        raise CosimError("metrics: the run ends at the reference step")
+    s0 = ss[0]
+    direction = math.copysign(1.0, dF)
+
+    reach = _first_crossing(ts, -np.sign(s0) * ss, 0.0) if s0 != 0 else 0.0
+    band = _first_crossing(ts, -np.abs(ss), -BAND * abs(s0))
+    progress = (Fs - Fs[0]) / (target - Fs[0]) if target != Fs[0] else np.ones_like(Fs)
+    t10, t90 = _first_crossing(ts, progress, 0.1), _first_crossing(ts, progress, 0.9)
+    last = ts >= ts[-1] - window
+    rip = ripple(ts[last], ss[last])
+    rms = float(np.sqrt(np.mean(rip ** 2)))
+    return {
+        "reaching_time_s": reach,
+        "band_time_s": band,
+        "rise_time_s": t90 - t10 if t10 is not None and t90 is not None else None,
+        "overshoot_pct": max(0.0, float(np.max(direction * (Fs - target)) / abs(dF) * 100.0)),
+        "steady_state_error_N": float(np.mean(np.abs(Fs[last] - F_d[k0:][last]))),
+        "chattering_rms_N": rms,
+        "chattering_freq_Hz": dominant_frequency(ts[last], rip) if rms > QUIET * abs(dF) else None,
+        "control_activity": float(np.sum(np.abs(np.diff(u[k0 - 1:]))) / ts[-1]),
+    }
+
+
+# The project's FMUs' names for the signals the metrics read; a swapped-in controller may lack sigma.
+SIGNALS = {"F": "plant.F", "F_d": "controller.F_d", "u": "controller.u", "sigma": "controller.sigma"}
+
+
+def of_results(results, window=1.0, signals=None):
+    """compute() on a run's Results, reading the columns named in `signals` (default SIGNALS)."""
+    names = {**SIGNALS, **(signals or {})}
+    missing = [names[k] for k in ("F", "F_d", "u") if names[k] not in results.columns]
+    if missing:
+        raise CosimError(f"metrics need the recorded signal(s) {', '.join(missing)}")
+    sigma = results.columns.get(names["sigma"])
+    return compute(results.time, results[names["F"]], results[names["F_d"]], results[names["u"]], sigma, window)

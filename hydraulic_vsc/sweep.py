@@ -1,0 +1,146 @@
+"""Parameter sweeps: the grid of runs of one scenario, on all cores, into one table of settings and metrics.
+
+The grid is the product of the scenario's "sweep" axes and the ones given here (which replace an axis of the
+same name). An axis is an FMU parameter "instance.name", or one of the run options "step", "stop_time",
+"coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a run: its settings, status,
+metrics, error) to table.csv. A run that fails is recorded as failed with its error, and the others go on.
+
+Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
+and the GIL would serialise threads anyway.
+"""
+import csv
+import itertools
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from . import api
+from .analysis import metrics
+from .files import atomic_open
+from .master import COUPLINGS, CoSimulation, CosimError, RunFailed
+from .scenario import Scenario
+
+RUN_OPTIONS = ("step", "stop_time", "coupling")
+TABLE = "table.csv"
+RUNS = "runs"
+
+
+def grid(scenario, vary=None):
+    """The list of points {axis: value} of the scenario's sweep with `vary` ({axis: [values]}) applied."""
+    axes = {**scenario.sweep, **(vary or {})}
+    for name, values in axes.items():
+        if not values:
+            raise CosimError(f"sweep axis {name} has no values")
+        if name not in RUN_OPTIONS and "." not in name:
+            raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}")
+    return [dict(zip(axes, combo)) for combo in itertools.product(*axes.values())]
+
+
+def split_point(point):
+    """(parameter values, run options) of a grid point, run options converted and checked."""
+    options = {}
+    for name in RUN_OPTIONS:
+        if name not in point:
+            continue
+        value = point[name]
+        if name == "coupling":
+            if value not in COUPLINGS:
+                raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {value!r})")
+        else:
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise CosimError(f"{name} must be a number (got {value!r})") from None
+        options[name] = value
+    return {k: v for k, v in point.items() if k not in RUN_OPTIONS}, options
+
+
+def _run_point(task):
+    """Run one grid point, write its CSV, return its table row. Runs in a worker process."""
+    index, scenario, parameters, point, fmus, out, window = task
+    settings, options = split_point(point)
+    row = {"run": index, **point, "status": "ok", "error": "", "file": f"{RUNS}/{out.name}"}
+    results = None
+    try:
+        results = api.run(scenario, set={**parameters, **settings}, swap=fmus, **options)
+    except RunFailed as e:
+        results, row["status"], row["error"] = e.results, "failed", str(e)
+    except CosimError as e:
+        row["status"], row["error"] = "failed", str(e)
+    if results is not None and len(results.time):
+        api.write_csv(results, out)
+    else:
+        row["file"] = ""
+    if row["status"] == "ok":
+        try:
+            row.update(metrics.of_results(results, window))
+        except CosimError as e:
+            row["status"], row["error"] = "no metrics", str(e)
+    return row
+
+
+def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
+        window=1.0, progress=None):
+    """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
+
+    workers: processes (default: all cores, at most one per run); 1 runs in this process.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
+    points = grid(sc, vary)
+    fmus = api.resolve_fmus(sc, swap, build_dir)
+    parameters = {**sc.parameters, **(set or {})}
+    for point in points:   # bad names and values fail here, in one line, before any run starts
+        settings, _ = split_point(point)
+        CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder)
+    out_dir = Path(out_dir)
+    try:
+        (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
+    tasks = [(i, sc, parameters, point, fmus, out_dir / RUNS / f"run-{i:03d}.csv", window)
+             for i, point in enumerate(points)]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
+    rows = []
+
+    def done(row):
+        rows.append(row)
+        if progress:
+            progress(len(rows), len(tasks), row)
+
+    if workers == 1:
+        for task in tasks:
+            done(_run_point(task))
+    else:
+        # spawn, not fork: a forked child would inherit the parent's loaded FMUs and fmpy's logger state
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for future in as_completed([pool.submit(_run_point, task) for task in tasks]):
+                done(future.result())
+    rows.sort(key=lambda r: r["run"])
+    return rows, write_table(rows, list(points[0]), out_dir / TABLE)
+
+
+def write_table(rows, axes, path):
+    """The sweep table as CSV, atomically: run, the axes, status, the metrics, error, file."""
+    fields = ["run", *axes, "status", *metrics.NAMES, "error", "file"]
+    with atomic_open(path, newline="") as f:
+        writer = csv.DictWriter(f, fields, restval="")
+        writer.writeheader()
+        writer.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+    return path
+
+
+def read_table(path):
+    """The rows of a sweep table, numbers as floats and empty cells as None."""
+    def value(text):
+        if text == "":
+            return None
+        try:
+            return float(text)
+        except ValueError:
+            return text
+    try:
+        with open(path, newline="") as f:
+            return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    except OSError as e:
+        raise CosimError(f"cannot read sweep table {path}: {e.strerror}") from None

@@ -16,7 +16,7 @@ from .files import atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "CosimError", "RunFailed", "Results", "Scenario"]
+__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "read_csv", "CosimError", "RunFailed", "Results", "Scenario"]
 
 
 def resolve_fmus(scenario, swap=None, build_dir="build"):
@@ -63,3 +63,17 @@ def write_csv(results: Results, path):
         writer.writerow(results.names())
         writer.writerows(data.tolist())
     return Path(path)
+
+
+def read_csv(path) -> Results:
+    """Results from a CSV written by write_csv (a run's result file)."""
+    path = Path(path)
+    try:
+        with open(path, newline="") as f:
+            header = next(csv.reader(f), None)
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        raise CosimError(f"cannot read results {path}: {getattr(e, 'strerror', None) or e}") from None
+    if not header or header[0] != "time" or data.shape[1] != len(header) or len(data) < 2:
+        raise CosimError(f"{path} is not a result file of this tool (time, then INSTANCE.VARIABLE columns)")
+    return Results(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i})

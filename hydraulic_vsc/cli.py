@@ -3,11 +3,15 @@
 Exit status: 0 done, 1 the run failed part-way (the rows computed so far are written), 2 bad input.
 """
 import argparse
+import json
 import os
 import sys
 import time
+from pathlib import Path
 
-from . import api, build as builder
+from . import api, build as builder, sweep
+from .analysis import metrics, plots
+from .files import atomic_open
 from .master import COUPLINGS, FMU, CosimError, RunFailed
 
 
@@ -32,6 +36,37 @@ def _number(text):
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
 
 
+def _count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _axis(text):
+    name, value = _assignment(text)
+    values = [v.strip() for v in value.split(",")]
+    if not all(values):
+        raise argparse.ArgumentTypeError(f"expected INSTANCE.NAME=A,B,C, got {text!r}")
+    return name, values
+
+
+def _system_options(p):
+    p.add_argument("scenario", nargs="?", help="a scenario JSON file or a shipped scenario name (default: baseline)")
+    p.add_argument("--plant", help="an FMI 2.0 co-simulation FMU to use as the plant")
+    p.add_argument("--controller", help="an FMI 2.0 co-simulation FMU to use as the controller")
+    p.add_argument("--set", action="append", default=[], type=_assignment, metavar="INSTANCE.NAME=VALUE",
+                   help="set a parameter of an FMU by its FMI name, e.g. plant.beta=7e8 (repeatable)")
+    p.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+
+
+def _swap(args):
+    return {k: v for k, v in (("plant", args.plant), ("controller", args.controller)) if v}
+
+
 def parser():
     p = _Parser(prog="hydraulic-vsc", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -40,16 +75,32 @@ def parser():
     b.add_argument("--out-dir", default="build", help="folder for the FMUs (default: build)")
 
     r = sub.add_parser("run", help="run a scenario (default: the paper's step test) and write a CSV")
-    r.add_argument("scenario", nargs="?", help="a scenario JSON file or a shipped scenario name (default: baseline)")
-    r.add_argument("--plant", help="an FMI 2.0 co-simulation FMU to use as the plant")
-    r.add_argument("--controller", help="an FMI 2.0 co-simulation FMU to use as the controller")
-    r.add_argument("--set", action="append", default=[], type=_assignment, metavar="INSTANCE.NAME=VALUE",
-                   help="set a parameter of an FMU by its FMI name, e.g. plant.beta=7e8 (repeatable)")
+    _system_options(r)
     r.add_argument("--step", type=_number, help="exchange step in s (default: the scenario's, 0.003)")
     r.add_argument("--stop-time", type=_number, help="stop time in s (default: the scenario's)")
     r.add_argument("--coupling", choices=COUPLINGS, help="gauss-seidel (default) or jacobi; see README")
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
-    r.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+    r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")
+    r.add_argument("--plot", metavar="FILE.png", help="draw F, u_c, u_n and u against time")
+
+    w = sub.add_parser("sweep", help="run a grid of settings on all cores; write a table of settings and metrics")
+    _system_options(w)
+    w.add_argument("--vary", action="append", default=[], type=_axis, metavar="INSTANCE.NAME=A,B,C",
+                   help="an axis of the grid (repeatable); also step=..., stop_time=..., coupling=...")
+    w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
+    w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
+    w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
+
+    pl = sub.add_parser("plot", help="draw result CSVs, or a sweep's table, as a PNG")
+    pl.add_argument("inputs", nargs="+", help="result CSV files, or a sweep's folder or table.csv")
+    pl.add_argument("--out", default="figure.png", help="the PNG (default: figure.png)")
+    pl.add_argument("--components", action="store_true", help="draw u_c, u_n and u of one run")
+    pl.add_argument("--title", default="", help="a title for the figure")
+
+    rp = sub.add_parser("report", help="rerun the paper's experiments and write docs/REPRODUCTION.md and figures")
+    rp.add_argument("--out", default="docs/REPRODUCTION.md", help="the report (default: docs/REPRODUCTION.md)")
+    rp.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
+    rp.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
 
     i = sub.add_parser("info", help="print an FMU's interface")
     i.add_argument("fmu", help="path to an .fmu file")
@@ -65,10 +116,9 @@ def cmd_build(args):
 
 
 def cmd_run(args):
-    swap = {k: v for k, v in (("plant", args.plant), ("controller", args.controller)) if v}
     started = time.perf_counter()
     try:
-        results = api.run(args.scenario, set=dict(args.set), swap=swap, step=args.step, stop_time=args.stop_time,
+        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), step=args.step, stop_time=args.stop_time,
                           coupling=args.coupling, build_dir=args.build_dir, verbose=args.verbose)
     except RunFailed as e:
         if len(e.results.time):
@@ -78,17 +128,77 @@ def cmd_run(args):
         raise
     elapsed = time.perf_counter() - started
     api.write_csv(results, args.out)
-    print(summary(results, args, elapsed))
+    try:
+        values = metrics.of_results(results)
+    except CosimError as e:   # e.g. no reference step: the run itself is fine
+        if args.metrics:
+            raise
+        values = None
+        print(f"hydraulic-vsc: no metrics: {e}", file=sys.stderr)
+    if args.metrics:
+        with atomic_open(args.metrics) as f:
+            json.dump(values, f, indent=2)
+            f.write("\n")
+    if args.plot:
+        plots.components(results, args.plot, title=args.scenario or "baseline")
+    print(summary(results, args, elapsed, values))
 
 
-def summary(results, args, elapsed):
+def summary(results, args, elapsed, values):
     t = results.time
     lines = [f"{len(t)} exchange points, t = {t[0]:g} .. {t[-1]:g} s, step {t[1] - t[0]:g} s; "
              f"{elapsed:.2f} s wall ({(t[-1] - t[0]) / elapsed:.1f}x real time); results in {args.out}",
              f"{'signal':<22}{'initial':>14}{'final':>14}{'min':>14}{'max':>14}"]
     for name, y in results.columns.items():
         lines.append(f"{name:<22}{y[0]:>14.6g}{y[-1]:>14.6g}{y.min():>14.6g}{y.max():>14.6g}")
+    if values:
+        lines.append("metrics (after the reference step): " + ", ".join(
+            f"{k} {'-' if v is None else f'{v:.4g}'}" for k, v in values.items()))
     return "\n".join(lines)
+
+
+def _progress(done, total, row):
+    width = 30
+    bar = "#" * (width * done // total) + "." * (width - width * done // total)
+    end = "\n" if done == total or not sys.stderr.isatty() else ""
+    print(f"\r[{bar}] {done}/{total} runs" + (f" (run {row['run']} {row['status']})" if row["status"] != "ok" else ""),
+          end=end, file=sys.stderr, flush=True)
+
+
+def cmd_sweep(args):
+    rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
+                            out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
+                            progress=_progress)
+    failed = [r for r in rows if r["status"] != "ok"]
+    for r in failed:
+        print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
+    if args.plot:
+        sweep.plot(table, args.plot, title=args.scenario or "baseline")
+    print(f"{len(rows)} runs, {len(rows) - len(failed)} ok; table in {table}")
+    if failed:
+        raise RunFailed(f"{len(failed)} of {len(rows)} runs failed (see {table})", None)
+
+
+def cmd_plot(args):
+    inputs = [Path(p) for p in args.inputs]
+    if len(inputs) == 1 and (inputs[0].is_dir() or inputs[0].name == sweep.TABLE):
+        table = inputs[0] / sweep.TABLE if inputs[0].is_dir() else inputs[0]
+        print(f"wrote {sweep.plot(table, args.out, args.title)}")
+        return
+    runs = [(p.stem, api.read_csv(p)) for p in inputs]
+    if args.components:
+        if len(runs) != 1:
+            raise CosimError("--components draws one run: give one result CSV")
+        path = plots.components(runs[0][1], args.out, args.title)
+    else:
+        path = plots.responses(runs, args.out, args.title)
+    print(f"wrote {path}")
+
+
+def cmd_report(args):
+    from .analysis import report
+    path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress)
+    print(f"wrote {path}")
 
 
 def cmd_info(args):
@@ -113,7 +223,8 @@ def cmd_info(args):
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        {"build": cmd_build, "run": cmd_run, "info": cmd_info}[args.command](args)
+        {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
+         "info": cmd_info}[args.command](args)
     except RunFailed as e:
         print(f"hydraulic-vsc: run failed: {e}", file=sys.stderr)
         return 1

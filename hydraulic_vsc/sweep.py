@@ -144,3 +144,26 @@ def read_table(path):
             return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(f)]
     except OSError as e:
         raise CosimError(f"cannot read sweep table {path}: {e.strerror}") from None
+
+
+def axes_of(rows):
+    """The axis names of a sweep table's rows: the columns between "run" and "status"."""
+    names = list(rows[0]) if rows else []
+    return names[names.index("run") + 1:names.index("status")] if "status" in names else []
+
+
+def label(row, axes):
+    return ", ".join(f"{name.split('.')[-1]} = {row[name]:g}" if isinstance(row[name], float)
+                     else f"{name.split('.')[-1]} = {row[name]}" for name in axes)
+
+
+def plot(table, path, title=""):
+    """F and sigma against time for every successful run of a sweep table."""
+    from .analysis import plots
+    table = Path(table)
+    rows = read_table(table)
+    axes = axes_of(rows)
+    runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if r["status"] == "ok"]
+    if not runs:
+        raise CosimError(f"{table}: no successful run to draw")
+    return plots.responses(runs, path, title)

@@ -11,8 +11,8 @@ rise_time_s           time from F crossing 10 % to crossing 90 % of the way from
 overshoot_pct         largest excursion of F beyond F_d(end), in % of |dF_d|; 0 if F never passes it
 steady_state_error_N  mean |F - F_d| over the last second
 chattering_rms_N      RMS of the ripple of sigma over the last second: sigma minus its least-squares
-                      straight line, so a constant offset (steady_state_error_N) or a slow drift is not
-                      counted as chattering
+                      parabola, so a constant offset (steady_state_error_N) or a transient still creeping
+                      towards the reference (slower than the window) is not counted as chattering
 chattering_freq_Hz    dominant frequency of that ripple (peak of its Hann-windowed spectrum, refined by a
                       parabola through the three bins around it); None when the ripple is below
                       1e-6 |dF_d| (no chattering to speak of)
@@ -50,8 +50,8 @@ def step_index(F_d):
 
 
 def ripple(t, y):
-    """y minus its least-squares straight line over t."""
-    return y - np.polyval(np.polyfit(t - t[0], y, 1), t - t[0])
+    """y minus its least-squares parabola over t: what is left is faster than the window."""
+    return y - np.polyval(np.polyfit(t - t[0], y, 2), t - t[0])
 
 
 def dominant_frequency(t, y):

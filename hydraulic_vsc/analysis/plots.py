@@ -1,0 +1,97 @@
+"""Figures like the paper's, as PNG: F and sigma against time for the runs of a sweep (Figs. 2, 4, 6), and the
+control components u_c, u_n, u of one run (Figs. 3, 5, 7). matplotlib is imported only when a figure is drawn."""
+from pathlib import Path
+
+from ..files import atomic_open
+from .metrics import SIGNALS, step_index
+
+STYLES = ("-", "--", "-.", ":")     # the paper's solid, dashed, dash-dotted lines
+LEAD = 0.5                          # s of the run shown before the reference step
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _window(results):
+    """Index from which a figure shows a run: LEAD seconds before the reference step."""
+    t = results.time
+    t_start = t[step_index(results[SIGNALS["F_d"]])] - LEAD
+    return int((t < t_start).sum())
+
+
+def _save(fig, path, plt):
+    path = Path(path)
+    with atomic_open(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=110)
+    plt.close(fig)
+    return path
+
+
+def responses(runs, path, title=""):
+    """F (with F_d) and sigma against time, one line per run; runs: [(label, Results)]."""
+    plt = _pyplot()
+    fig, (ax_f, ax_s) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6.0))
+    for i, (label, res) in enumerate(runs):
+        k = _window(res)
+        style = STYLES[i % len(STYLES)]
+        ax_f.plot(res.time[k:], res[SIGNALS["F"]][k:], style, label=label, lw=1.2)
+        sigma = res.columns.get(SIGNALS["sigma"], res[SIGNALS["F"]] - res[SIGNALS["F_d"]])
+        ax_s.plot(res.time[k:], sigma[k:], style, label=label, lw=1.2)
+        if i == 0:
+            ax_f.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
+    ax_f.set_ylabel("force F [N]")
+    ax_s.set_ylabel("sliding variable sigma = F - F_d [N]")
+    ax_s.set_xlabel("time t [s]")
+    ax_s.axhline(0.0, color="0.5", lw=0.6)
+    ax_f.legend(fontsize=8)
+    for ax in (ax_f, ax_s):
+        ax.grid(alpha=0.3)
+    ax_f.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, plt)
+
+
+def components(results, path, title=""):
+    """F with F_d, and the command's parts u_c (velocity term), u_n (reaching term) and u against time."""
+    plt = _pyplot()
+    names = [("controller.u_c", "u_c"), ("controller.u_n", "u_n"), (SIGNALS["u"], "u")]
+    present = [(c, label) for c, label in names if c in results.columns]
+    fig, axes = plt.subplots(1 + len(present), 1, sharex=True, figsize=(7.5, 2.0 + 1.6 * len(present)))
+    k = _window(results)
+    t = results.time[k:]
+    axes[0].plot(t, results[SIGNALS["F"]][k:], lw=1.2, label="F")
+    axes[0].plot(t, results[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
+    axes[0].set_ylabel("F [N]")
+    axes[0].legend(fontsize=8)
+    for ax, (column, label) in zip(axes[1:], present):
+        ax.plot(t, results[column][k:], lw=0.9)
+        ax.set_ylabel(f"{label} [1]")
+    axes[-1].set_xlabel("time t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, plt)
+
+
+def convergence(series, path, title=""):
+    """Reaching time against exchange step, one line per law, each with its formula as a dotted level.
+
+    series: [(label, steps [s], reaching times [s], formula value [s])].
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.5))
+    for i, (label, steps, times, formula) in enumerate(series):
+        line, = ax.semilogx([h * 1e3 for h in steps], times, "o-", label=label)
+        ax.axhline(formula, color=line.get_color(), ls=":", lw=1.0)
+    ax.set_xlabel("exchange step h [ms]")
+    ax.set_ylabel("reaching time T_r [s] (dotted: eqs 16, 18, 20)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, plt)

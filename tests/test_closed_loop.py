@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc import api
+from hydraulic_vsc.analysis import metrics
 
 
 def reaching_time(fmu_dir, h):
@@ -10,9 +11,7 @@ def reaching_time(fmu_dir, h):
     sc.signals = {"controller.F_d": {"type": "step", "time": 0.05, "initial": 0.0, "final": 1000.0}}
     res = api.run(sc, set={"plant.valve_dynamics": False, "controller.K_sigma": 2000.0}, step=h,
                   stop_time=0.75, build_dir=fmu_dir)
-    t, sigma = res["time"], res["controller.sigma"]
-    after = t >= 0.05
-    return t[after][np.argmax(sigma[after] >= 0)] - 0.05
+    return metrics.of_results(res)["reaching_time_s"]
 
 
 def test_ideal_limit_reaches_the_surface_at_eq16(fmu_dir):

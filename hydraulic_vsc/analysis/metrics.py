@@ -1,5 +1,7 @@
 """Step-response metrics of a force-control run, computed from the recorded signals after the reference step.
 
+sigma is F - F_d from the recorded force and reference, not a controller's output: under jacobi coupling a
+controller's sigma lags a step, and a swapped-in controller may not expose one.
 All times are measured from the step time t_0 (the first sample where F_d differs from its initial value);
 sigma_0 is sigma = F - F_d at t_0 and the step is dF_d = F_d(end) - F_d(before t_0). "The last second" is
 the window [t_end - window, t_end], clipped to the span after the step.
@@ -69,17 +71,15 @@ def dominant_frequency(t, y):
     return float((k + shift) / (n * (t[1] - t[0])))
 
 
-def compute(t, F, F_d, u, sigma=None, window=1.0):
+def compute(t, F, F_d, u, window=1.0):
     """The metrics of NAMES as a dict of floats (None where undefined), from 1-D arrays on one time grid."""
     t, F, F_d, u = (np.asarray(a, dtype=float) for a in (t, F, F_d, u))
-    for name, a in (("F", F), ("F_d", F_d), ("u", u), ("sigma", sigma)):
-        if a is None:
-            continue
-        if np.shape(a) != t.shape:
-            raise CosimError(f"metrics: {name} has {np.size(a)} samples, time has {t.size}")
+    for name, a in (("F", F), ("F_d", F_d), ("u", u)):
+        if a.shape != t.shape:
+            raise CosimError(f"metrics: {name} has {a.size} samples, time has {t.size}")
         if not np.all(np.isfinite(a)):
             raise CosimError(f"metrics: {name} is not finite everywhere")
-    sigma = F - F_d if sigma is None else np.asarray(sigma, dtype=float)
+    sigma = F - F_d
     k0 = step_index(F_d)
     t0, target, before = t[k0], F_d[-1], F_d[0]
     dF = target - before
@@ -108,8 +108,8 @@ def compute(t, F, F_d, u, sigma=None, window=1.0):
     }
 
 
-# The project's FMUs' names for the signals the metrics read; a swapped-in controller may lack sigma.
-SIGNALS = {"F": "plant.F", "F_d": "controller.F_d", "u": "controller.u", "sigma": "controller.sigma"}
+# The project's FMUs' names for the signals the metrics read.
+SIGNALS = {"F": "plant.F", "F_d": "controller.F_d", "u": "controller.u"}
 
 
 def of_results(results, window=1.0, signals=None):
@@ -118,5 +118,4 @@ def of_results(results, window=1.0, signals=None):
     missing = [names[k] for k in ("F", "F_d", "u") if names[k] not in results.columns]
     if missing:
         raise CosimError(f"metrics need the recorded signal(s) {', '.join(missing)}")
-    sigma = results.columns.get(names["sigma"])
-    return compute(results.time, results[names["F"]], results[names["F_d"]], results[names["u"]], sigma, window)
+    return compute(results.time, results[names["F"]], results[names["F_d"]], results[names["u"]], window)

@@ -39,7 +39,7 @@ def responses(runs, path, title=""):
         k = _window(res)
         style = STYLES[i % len(STYLES)]
         ax_f.plot(res.time[k:], res[SIGNALS["F"]][k:], style, label=label, lw=1.2)
-        sigma = res.columns.get(SIGNALS["sigma"], res[SIGNALS["F"]] - res[SIGNALS["F_d"]])
+        sigma = res[SIGNALS["F"]] - res[SIGNALS["F_d"]]
         ax_s.plot(res.time[k:], sigma[k:], style, label=label, lw=1.2)
         if i == 0:
             ax_f.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")

@@ -1,0 +1,121 @@
+"""Sweeps: the grid, worker processes against in-process runs, failed runs, the table, the CLI."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hydraulic_vsc import api, sweep
+from hydraulic_vsc.analysis import metrics
+from hydraulic_vsc.master import CosimError
+
+
+def short():
+    """Static valve, step at 0.1 s, 1.6 s long: about 0.3 s of wall time a run."""
+    sc = api.load_scenario()
+    sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
+    sc.parameters = {"plant.valve_dynamics": False}
+    sc.stop_time = 1.6
+    return sc
+
+
+def test_grid_is_the_product_of_the_axes_and_vary_replaces_an_axis():
+    sc = short()
+    sc.sweep = {"controller.K_sigma": [1, 2], "coupling": ["jacobi"]}
+    points = sweep.grid(sc, {"coupling": ["gauss-seidel", "jacobi"], "step": [0.001]})
+    assert points == [{"controller.K_sigma": k, "coupling": c, "step": 0.001}
+                      for k in (1, 2) for c in ("gauss-seidel", "jacobi")]
+    with pytest.raises(CosimError, match="must be INSTANCE.NAME or one of step"):
+        sweep.grid(sc, {"K_sigma": [1]})
+
+
+@pytest.mark.parametrize("vary, message", [
+    ({"controller.K_sigma": ["1000", "fast"]}, "K_sigma is Real"),
+    ({"controller.bogus": [1]}, "has no variable 'bogus'"),
+    ({"step": ["0.001", "x"]}, "step must be a number"),
+    ({"coupling": ["magic"]}, "coupling must be one of"),
+])
+def test_bad_values_fail_before_any_run(tmp_path, fmu_dir, vary, message):
+    with pytest.raises(CosimError, match=message):
+        sweep.run(short(), vary=vary, out_dir=tmp_path, build_dir=fmu_dir, workers=1)
+    assert not (tmp_path / sweep.RUNS).exists() or not any((tmp_path / sweep.RUNS).iterdir())
+
+
+def test_workers_give_the_runs_of_a_plain_api_call(tmp_path, fmu_dir):
+    """Each worker's CSV equals an in-process api.run of its setting, and the table holds its metrics."""
+    vary = {"controller.K_sigma": [1500.0, 3000.0], "coupling": ["gauss-seidel", "jacobi"]}
+    seen = []
+    rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path, build_dir=fmu_dir, workers=2,
+                            progress=lambda done, total, row: seen.append((done, total)))
+    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert [r["run"] for r in rows] == [0, 1, 2, 3] and all(r["status"] == "ok" for r in rows)
+    back = sweep.read_table(table)
+    assert sweep.axes_of(back) == ["controller.K_sigma", "coupling"]
+    for row, saved in zip(rows, back):
+        res = api.run(short(), set={"controller.K_sigma": row["controller.K_sigma"]}, coupling=row["coupling"],
+                      build_dir=fmu_dir)
+        mine = api.read_csv(tmp_path / row["file"])
+        assert np.array_equal(mine["plant.F"], res["plant.F"])   # CSV keeps repr precision
+        expected = metrics.of_results(res)
+        for name in metrics.NAMES:
+            assert saved[name] == pytest.approx(expected[name], rel=1e-12) if expected[name] is not None \
+                else saved[name] is None
+    # the gain is felt: twice the gain, about half the reaching time at gauss-seidel (eq 16: 0.67 and 0.33 s)
+    assert rows[2]["reaching_time_s"] < 0.7 * rows[0]["reaching_time_s"]
+
+
+def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, fmu_dir):
+    """alpha = 0 passes the FMU's declared range [0, 1] but the controller refuses it at initialisation."""
+    rows, table = sweep.run(short(), vary={"controller.alpha": [0.0, 0.5]}, set={"controller.reaching_law": 3,
+                            "controller.K_sigma": 100.0}, out_dir=tmp_path, build_dir=fmu_dir, workers=2)
+    assert [r["status"] for r in rows] == ["failed", "ok"]
+    assert "alpha must lie in (0, 1)" in rows[0]["error"] and rows[0]["file"] == ""
+    assert rows[1]["reaching_time_s"] is not None
+    assert [r["status"] for r in sweep.read_table(table)] == ["failed", "ok"]
+
+
+def cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def scenario_file(tmp_path):
+    sc = json.loads((api.load_scenario().folder / "baseline.json").read_text())
+    sc.update(signals={"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}},
+              parameters={"plant.valve_dynamics": False}, stop_time=1.6, sweep={"controller.K_sigma": [1500, 3000]})
+    path = tmp_path / "short.json"
+    path.write_text(json.dumps(sc))
+    return path
+
+
+def test_cli_sweep_table_plot_and_exit_status(tmp_path, fmu_dir):
+    path = scenario_file(tmp_path)
+    done = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--out-dir", "s", "--plot", "s.png", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "2 runs, 2 ok" in done.stdout and "2/2 runs" in done.stderr
+    assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = sweep.read_table(tmp_path / "s" / "table.csv")
+    assert [r["controller.K_sigma"] for r in rows] == [1500, 3000]
+    failed = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--out-dir", "f", "--vary",
+                 "controller.xi_floor=0,0.05", cwd=tmp_path)
+    assert failed.returncode == 1 and "xi_floor must be > 0" in failed.stderr
+    assert "Traceback" not in failed.stderr
+    bad = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--vary", "controller.K_sigma=", cwd=tmp_path)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_cli_run_metrics_and_plot(tmp_path, fmu_dir):
+    path = scenario_file(tmp_path)
+    done = cli("run", str(path), "--build-dir", str(fmu_dir), "--out", "r.csv", "--metrics", "m.json",
+               "--plot", "c.png", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    written = json.loads((tmp_path / "m.json").read_text())
+    assert written == pytest.approx(metrics.of_results(api.read_csv(tmp_path / "r.csv")))
+    assert "reaching_time_s" in done.stdout
+    assert (tmp_path / "c.png").stat().st_size > 10_000
+    plotted = cli("plot", "r.csv", "--components", "--out", "p.png", cwd=tmp_path)
+    assert plotted.returncode == 0 and (tmp_path / "p.png").is_file()
+    (tmp_path / "junk.csv").write_text("a,b\n1,2\n")
+    bad = cli("plot", "junk.csv", cwd=tmp_path)
+    assert bad.returncode == 2 and "not a result file" in bad.stderr and "Traceback" not in bad.stderr

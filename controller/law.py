@@ -31,6 +31,17 @@ def gamma(p: ControllerParameters, sigma: float) -> float:
     return p.K_sigma * abs(sigma) ** p.alpha * sgn(sigma)
 
 
+def reaching_time(p: ControllerParameters, sigma0: float) -> float:
+    """T_r [s] of d(sigma)/dt = -gamma(sigma) from sigma0 [N] to 0 in rate form: eqs (16), (18) (with 1/K_p,
+    the paper's 1/K_sigma is a typo) and (20)."""
+    s = abs(sigma0)
+    if p.reaching_law == CONSTANT:
+        return s / p.K_sigma
+    if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:
+        return math.log((p.K_sigma + p.K_p * s) / p.K_sigma) / p.K_p
+    return s ** (1.0 - p.alpha) / (p.K_sigma * (1.0 - p.alpha))
+
+
 def reaching_term(p: ControllerParameters, sigma: float) -> float:
     """R of eq (22) [m5/s]: -C gamma in rate form (C = V_i/beta), -gamma as printed in the paper."""
     c = p.V_i / p.beta if p.gain_form == RATE_FORM else 1.0

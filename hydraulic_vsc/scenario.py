@@ -1,5 +1,9 @@
 """Scenarios: the system (FMUs, connections, signals, parameters) and the experiment, as JSON data.
 
+A scenario may name a "base" scenario (a file, relative to its own folder, or a shipped name): its keys
+replace the base's, except "parameters", which are merged over the base's. Relative paths in the merged
+scenario resolve against the folder of the scenario that was loaded.
+
 An FMU entry is either the model identifier of one of the project's FMUs ("HydraulicActuator",
 "VSCForceController"), built on demand, or a path to an .fmu file relative to the scenario's folder.
 """
@@ -38,25 +42,41 @@ def shipped():
 
 def load(name_or_path=None):
     """A scenario from a JSON file, or a shipped one by name (default: the paper's baseline step test)."""
-    name_or_path = name_or_path or BASELINE
-    path = Path(name_or_path)
-    if not path.is_file():
-        if str(name_or_path) in shipped():
-            with resources.as_file(resources.files("hydraulic_vsc.scenarios") / f"{name_or_path}.json") as p:
-                return _parse(p.read_text(), p.parent, str(name_or_path))
+    return _parse(*_read(name_or_path or BASELINE, Path(".")))
+
+
+def _read(name_or_path, folder, seen=()):
+    """(data with its "base" chain merged in, folder, label) of a scenario file or shipped name."""
+    path = Path(name_or_path) if Path(name_or_path).is_absolute() else folder / name_or_path
+    label = str(name_or_path)
+    if path.is_file():
+        try:
+            text, folder = path.read_text(), path.resolve().parent
+        except (OSError, UnicodeDecodeError) as e:
+            raise CosimError(f"cannot read scenario {path}: {e}") from None
+    elif label in shipped():
+        text = (resources.files("hydraulic_vsc.scenarios") / f"{label}.json").read_text()
+        with resources.as_file(resources.files("hydraulic_vsc.scenarios")) as folder:
+            pass
+    else:
         raise CosimError(f"scenario not found: {name_or_path} (shipped: {', '.join(shipped())})")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise CosimError(f"cannot read scenario {path}: {e}") from None
-    return _parse(text, path.resolve().parent, str(path))
-
-
-def _parse(text, folder, label):
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise CosimError(f"scenario {label} is not valid JSON: {e}") from None
+    if isinstance(data, dict) and "base" in data:
+        base = data.pop("base")
+        if not isinstance(base, str) or base in seen or len(seen) > 20:
+            raise CosimError(f"scenario {label}: 'base' must name another scenario, without a cycle (got {base!r})")
+        merged, _, _ = _read(base, folder, (*seen, label))
+        if not all(isinstance(d.get("parameters", {}), dict) for d in (merged, data)):
+            raise CosimError(f"scenario {label}: 'parameters' must be a JSON object")
+        parameters = {**merged.get("parameters", {}), **data.pop("parameters", {})}
+        data = {**merged, **data, "parameters": parameters}
+    return data, folder, label
+
+
+def _parse(data, folder, label):
     if not isinstance(data, dict):
         raise CosimError(f"scenario {label} must be a JSON object")
     unknown = set(data) - KEYS

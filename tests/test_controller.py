@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from controller import ControllerParameters, control, gamma, xi
+from controller import ControllerParameters, control, gamma, reaching_time, xi
 from plant import PlantParameters, derivatives
 
 G = 0.61 * 2.75e-2 * math.sqrt(2 / 847)
@@ -74,3 +74,24 @@ def test_guard_and_saturation():
 def test_invalid_parameters(kwargs, name):
     with pytest.raises(ValueError, match=name):
         ControllerParameters(**kwargs).validate()
+
+
+@pytest.mark.parametrize("law, extra, expected", [
+    (1, {"K_sigma": 2000.0}, 0.5),                                    # 1000 / 2000
+    (2, {"K_sigma": 1000.0, "K_p": 2.0}, 0.5 * math.log(3.0)),        # (1/2) ln((1000 + 2000) / 1000)
+    (3, {"K_sigma": 100.0, "alpha": 0.5}, math.sqrt(1000.0) / 50.0),  # 1000^0.5 / (100 * 0.5)
+])
+def test_reaching_time_formulas(law, extra, expected):
+    p = ControllerParameters(reaching_law=law, **extra)
+    assert reaching_time(p, -1000.0) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("law, extra", [(1, {}), (2, {"K_p": 1.5}), (3, {"alpha": 0.3, "K_sigma": 150.0})])
+def test_reaching_time_integrates_the_reaching_law(law, extra):
+    """The formulas against scipy integrating d(sigma)/dt = -gamma(sigma) to the surface."""
+    from scipy.integrate import solve_ivp
+    p = ControllerParameters(reaching_law=law, **extra)
+    hit = lambda t, s: s[0]
+    hit.terminal = True
+    sol = solve_ivp(lambda t, s: [-gamma(p, abs(float(s[0])))], (0, 100), [1000.0], events=hit, rtol=1e-10, atol=1e-9)
+    assert sol.t_events[0][0] == pytest.approx(reaching_time(p, 1000.0), rel=1e-6)

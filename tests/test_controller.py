@@ -88,7 +88,11 @@ def test_reaching_time_formulas(law, extra, expected):
 
 @pytest.mark.parametrize("law, extra", [(1, {}), (2, {"K_p": 1.5}), (3, {"alpha": 0.3, "K_sigma": 150.0})])
 def test_reaching_time_integrates_the_reaching_law(law, extra):
-    """The formulas against scipy integrating d(sigma)/dt = -gamma(sigma) to the surface."""
+    """The formulas against scipy integrating d(sigma)/dt = -gamma(sigma) to the surface.
+
+    gamma(|sigma|) continues the motion smoothly through sigma = 0, where the event is located; with
+    gamma(sigma) the discontinuity at the surface stalls the solver.
+    """
     from scipy.integrate import solve_ivp
     p = ControllerParameters(reaching_law=law, **extra)
     hit = lambda t, s: s[0]

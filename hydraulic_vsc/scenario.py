@@ -29,7 +29,7 @@ class Scenario:
     start_time: float = 0.0
     stop_time: float = 10.0
     coupling: str = "gauss-seidel"
-    sweep: dict = field(default_factory=dict)   # "instance.name", "step" or "coupling" -> [values]: a grid
+    sweep: dict = field(default_factory=dict)   # a grid {axis: [values]} or a list of points [{axis: value}]
     description: str = ""
     folder: Path = Path(".")
 
@@ -82,8 +82,7 @@ def _parse(data, folder, label):
     unknown = set(data) - KEYS
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
-    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
-                      ("sweep", dict)):
+    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):
@@ -91,9 +90,12 @@ def _parse(data, folder, label):
     if not all(isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c)
                for c in data.get("connections", [])):
         raise CosimError(f"scenario {label}: each connection must be [\"a.output\", \"b.input\"]")
-    for name, values in data.get("sweep", {}).items():
-        if not isinstance(values, list) or not values:
-            raise CosimError(f"scenario {label}: sweep.{name} must be a non-empty array of values")
+    sweep = data.get("sweep", {})
+    if isinstance(sweep, dict):
+        if not all(isinstance(values, list) and values for values in sweep.values()):
+            raise CosimError(f"scenario {label}: each sweep axis must be a non-empty array of values")
+    elif not (isinstance(sweep, list) and sweep and all(isinstance(p, dict) for p in sweep)):
+        raise CosimError(f"scenario {label}: 'sweep' must be an object of axes or a non-empty array of points")
     if data.get("coupling", "gauss-seidel") not in COUPLINGS:
         raise CosimError(f"scenario {label}: coupling must be one of {', '.join(COUPLINGS)}")
     return Scenario(folder=folder, **{k: v for k, v in data.items()})

@@ -1,7 +1,7 @@
 """Parameter sweeps: the grid of runs of one scenario, on all cores, into one table of settings and metrics.
 
-The grid is the product of the scenario's "sweep" axes and the ones given here (which replace an axis of the
-same name). An axis is an FMU parameter "instance.name", or one of the run options "step", "stop_time",
+The grid is the product of the scenario's "sweep" axes (or its list of points) and the axes given here,
+which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run options "step", "stop_time",
 "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a run: its settings, status,
 metrics, error) to table.csv. A run that fails is recorded as failed with its error, and the others go on.
 
@@ -27,13 +27,25 @@ RUNS = "runs"
 
 
 def grid(scenario, vary=None):
-    """The list of points {axis: value} of the scenario's sweep with `vary` ({axis: [values]}) applied."""
-    axes = {**scenario.sweep, **(vary or {})}
+    """The list of points {axis: value}: the scenario's sweep (a grid {axis: [values]}, or a list of points)
+    combined with the grid `vary`, whose axes replace those of the same name."""
+    vary = vary or {}
+    base = scenario.sweep if isinstance(scenario.sweep, list) else \
+        _product({k: v for k, v in scenario.sweep.items() if k not in vary})
+    extra = _product(vary)
+    points = [{**{k: v for k, v in p.items() if k not in vary}, **q} for p in base for q in extra]
+    for name in {k for p in points for k in p}:
+        if name not in RUN_OPTIONS and "." not in name:
+            raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}")
+    if len({frozenset(p) for p in points}) > 1:
+        raise CosimError("the points of a sweep must all set the same names")
+    return points
+
+
+def _product(axes):
     for name, values in axes.items():
         if not values:
             raise CosimError(f"sweep axis {name} has no values")
-        if name not in RUN_OPTIONS and "." not in name:
-            raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}")
     return [dict(zip(axes, combo)) for combo in itertools.product(*axes.values())]
 
 

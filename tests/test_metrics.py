@@ -62,8 +62,10 @@ def test_a_slow_drift_is_not_chattering():
     assert m["chattering_rms_N"] == pytest.approx(0.0, abs=1e-6)
     assert m["steady_state_error_N"] == pytest.approx(20.0 * 2.5, rel=1e-3)   # mean over t = 3..4 s
     F = step(t) + np.where(t >= 1.0, 300.0 * np.exp(-(t - 1.0) / 1.5), 0.0)   # a slow tail, tau 1.5 s
-    # the tail is still about 80 N in the last second; a parabola leaves a cubic residual of ~0.05 N
-    assert metrics.compute(t, F, step(t), np.zeros_like(t))["chattering_rms_N"] < 0.1
+    # the tail is still about 80 N in the last second
+    assert metrics.compute(t, F, step(t), np.zeros_like(t))["chattering_rms_N"] < 0.01
+    F = step(t) + np.where(t >= 1.0, 50.0 * np.sin(2 * np.pi * 1.4 * t), 0.0)   # unsettled, 1.4 Hz
+    assert metrics.compute(t, F, step(t), np.zeros_like(t))["chattering_rms_N"] < 0.02 * 50 / math.sqrt(2)
 
 
 def test_overshoot_of_a_second_order_step_response():

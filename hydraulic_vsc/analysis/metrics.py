@@ -13,8 +13,10 @@ rise_time_s           time from F crossing 10 % to crossing 90 % of the way from
 overshoot_pct         largest excursion of F beyond F_d(end), in % of |dF_d|; 0 if F never passes it
 steady_state_error_N  mean |F - F_d| over the last second
 chattering_rms_N      RMS of the ripple of sigma over the last second: sigma minus its least-squares
-                      parabola, so a constant offset (steady_state_error_N) or a transient still creeping
-                      towards the reference (slower than the window) is not counted as chattering
+                      parabola, high-passed at CUTOFF_HZ (zero-phase Butterworth). A constant offset
+                      (steady_state_error_N), a transient still creeping towards the reference, or a slow
+                      oscillation that has not settled is not chattering; chattering is the fast switching
+                      about the surface (tens of Hz up to the exchange rate's Nyquist frequency)
 chattering_freq_Hz    dominant frequency of that ripple (peak of its Hann-windowed spectrum, refined by a
                       parabola through the three bins around it); None when the ripple is below
                       1e-6 |dF_d| (no chattering to speak of)
@@ -31,6 +33,7 @@ NAMES = ("reaching_time_s", "band_time_s", "rise_time_s", "overshoot_pct", "stea
          "chattering_rms_N", "chattering_freq_Hz", "control_activity")
 BAND = 0.05
 QUIET = 1e-6
+CUTOFF_HZ = 5.0
 
 
 def _first_crossing(t, y, level):
@@ -52,8 +55,13 @@ def step_index(F_d):
 
 
 def ripple(t, y):
-    """y minus its least-squares parabola over t: what is left is faster than the window."""
-    return y - np.polyval(np.polyfit(t - t[0], y, 2), t - t[0])
+    """The part of y (uniformly sampled on t) faster than CUTOFF_HZ."""
+    from scipy.signal import butter, sosfiltfilt
+    rest = y - np.polyval(np.polyfit(t - t[0], y, 2), t - t[0])
+    nyquist = 0.5 / (t[1] - t[0])
+    if len(y) < 30 or CUTOFF_HZ >= nyquist:
+        return rest
+    return sosfiltfilt(butter(4, CUTOFF_HZ / nyquist, "highpass", output="sos"), rest)
 
 
 def dominant_frequency(t, y):

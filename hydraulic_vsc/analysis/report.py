@@ -1,0 +1,402 @@
+"""hydraulic-vsc report: rerun the paper's experiments and write docs/REPRODUCTION.md with its figures.
+
+Every number in the report comes from a run made here, through the shipped scenarios (ideal-*, fig*-printed,
+fig*-rate, design-*, rig-*); the runs' files stay under BUILD/report/ for inspection.
+"""
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from controller import ControllerParameters, reaching_time
+from plant import PlantParameters
+
+from .. import api, sweep
+from ..files import atomic_open
+from . import delay_model, plots
+from .metrics import NAMES, ripple, step_index
+
+TARGETS = {"reaching_time_s": 0.65, "overshoot_pct": 10.0, "steady_state_error_N": 10.0, "chattering_rms_N": 5.0}
+TARGET_TEXT = ("reaching time <= 0.65 s (the paper's 'about 0.5 s'), overshoot < 10 %, steady-state error < 10 N, "
+               "chattering RMS < 5 N (the paper's 'without chattering')")
+LAWS = {1: "constant", 2: "constant plus proportional", 3: "power"}
+SHORT = {"reaching_time_s": "T_r [s]", "band_time_s": "5 % band [s]", "rise_time_s": "rise [s]",
+         "overshoot_pct": "overshoot [%]", "steady_state_error_N": "e_ss [N]", "chattering_rms_N": "chatter [N]",
+         "chattering_freq_Hz": "chatter [Hz]", "control_activity": "activity [1/s]"}
+
+
+def fmt(v):
+    if v is None or v == "":
+        return "never" if v is None else ""
+    if isinstance(v, str):
+        return v
+    return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.2e}"
+
+
+def table(headers, rows):
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(fmt(c) if not isinstance(c, str) else c for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def controller_of(scenario, point=None):
+    """ControllerParameters of a scenario's controller with a sweep point's values applied."""
+    values = {**scenario.parameters, **(point or {})}
+    return ControllerParameters(**{k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("controller.")})
+
+
+def step_size(scenario):
+    spec = scenario.signals["controller.F_d"]
+    return abs(spec["final"] - spec["initial"])
+
+
+class Runner:
+    """Runs shipped scenarios' sweeps into BUILD/report/NAME, once each."""
+
+    def __init__(self, build_dir, workers, progress, say):
+        self.build_dir, self.workers, self.progress, self.say = build_dir, workers, progress, say
+        self.done = {}
+
+    def __call__(self, name):
+        if name not in self.done:
+            sc = api.load_scenario(name)
+            self.say(f"{name}: {sc.description}")
+            out = Path(self.build_dir) / "report" / name
+            rows, path = sweep.run(sc, out_dir=out, workers=self.workers, build_dir=self.build_dir,
+                                   progress=self.progress)
+            self.done[name] = (sc, rows, path)
+        return self.done[name]
+
+    def results(self, name, row):
+        return api.read_csv(self.done[name][2].parent / row["file"])
+
+
+# --- 1. the theory check ---------------------------------------------------------------------------------
+THEORY = (("ideal-constant", "constant, eq (16)"), ("ideal-proportional", "constant plus proportional, eq (18)"),
+          ("ideal-power", "power, eq (20)"))
+
+
+def theory(run, figures):
+    out = ["## 1. Theory check: the ideal limit",
+           "Static valve (x_sp = k_sp u, the design model of eq 22), gauss-seidel coupling (no extra delay), "
+           "the exchange step shrinking from 3 ms. The reaching time should tend to the formula.", ""]
+    series, body = [], []
+    for name, label in THEORY:
+        sc, rows, _ = run(name)
+        formula = reaching_time(controller_of(sc), step_size(sc))
+        steps = [r["step"] for r in rows]
+        times = [r["reaching_time_s"] for r in rows]
+        series.append((label, steps, times, formula))
+        for r in rows:
+            t = r["reaching_time_s"]
+            body.append([label, f"{r['step'] * 1e3:g}", formula, t,
+                         "" if t is None else f"{100 * (t - formula) / formula:+.2f}"])
+    out.append(table(["law", "step h [ms]", "formula T_r [s]", "simulated T_r [s]", "error [%]"], body))
+    plots.convergence(series, figures / "theory-convergence.png", "Reaching time against exchange step (static valve)")
+    out += ["", "![convergence](figures/theory-convergence.png)", "",
+            "The error at 3 ms is the delay of the velocity term (section 4); it falls about in proportion to h. "
+            "Eq (18) is used with 1/K_p in front (the printed 1/K_sigma is a typo: the units do not work).", ""]
+    return out
+
+
+# --- 2. the figures --------------------------------------------------------------------------------------
+@dataclass
+class Claim:
+    text: str
+    check: Callable   # (FigureRuns) -> (verdict, evidence)
+
+
+@dataclass
+class FigureRuns:
+    rows: list            # the figure's runs, in the scenario's order
+    axis: str             # the varied setting, or ""
+    runner: object
+    name: str
+    form: str
+
+    def sorted(self):
+        return sorted(self.rows, key=lambda r: r[self.axis]) if self.axis else self.rows
+
+    def other(self, figure):
+        """The rows of another figure in the same gain form."""
+        return self.runner(f"fig{figure}-{self.form}")[1]
+
+
+REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE = "reproduced", "not reproduced", "not comparable"
+
+
+def _values(rows, metric):
+    return [r.get(metric) for r in rows]
+
+
+def trend(metric, rising, label):
+    def check(f):
+        rows = f.sorted()
+        values = _values(rows, metric)
+        evidence = f"{label}: " + ", ".join(fmt(v) for v in values) + f" for {f.axis.split('.')[-1]} = " + \
+            ", ".join(fmt(r[f.axis]) for r in rows)
+        if None in values:
+            return NOT_COMPARABLE, evidence + " (a run never got there)"
+        pairs = list(zip(values, values[1:]))
+        ok = all(b > a for a, b in pairs) if rising else all(b < a for a, b in pairs)
+        return (REPRODUCED if ok else NOT_REPRODUCED), evidence
+    return check
+
+
+def near(metric, pick, target, low, high, label):
+    """The value of `metric` in the row chosen by pick(rows) lies in [low, high] (the paper says `target`)."""
+    def check(f):
+        row = pick(f.sorted())
+        v = row.get(metric)
+        evidence = f"{label} = {fmt(v)} at {f.axis.split('.')[-1]} = {fmt(row[f.axis])} (paper: about {target:g}; " \
+                   f"counted as agreeing within {low:g}..{high:g})" if f.axis else \
+                   f"{label} = {fmt(v)} (paper: about {target:g}; agreeing within {low:g}..{high:g})"
+        if v is None:
+            return NOT_COMPARABLE, evidence
+        return (REPRODUCED if low <= v <= high else NOT_REPRODUCED), evidence
+    return check
+
+
+def compare(metric, other_figure, relation, label, text):
+    """This figure's first run against another figure's first run (Fig. 2's first is K_sigma = 4e-8, whose
+    T_r = 1.2 s the paper quotes when it compares the laws)."""
+    def check(f):
+        mine, theirs = f.rows[0].get(metric), f.other(other_figure)[0].get(metric)
+        evidence = f"{label}: {fmt(mine)} here, {fmt(theirs)} in Fig. {other_figure} ({text})"
+        if mine is None or theirs is None:
+            return NOT_COMPARABLE, evidence
+        return (REPRODUCED if relation(mine, theirs) else NOT_REPRODUCED), evidence
+    return check
+
+
+def ripple_share(f):
+    """Which part of the command carries the fast oscillation of u in the last second: u_n or u_c."""
+    res = f.runner.results(f.name, f.rows[0])
+    t = res.time
+    last = t >= t[-1] - 1.0
+    rms = {c: float(np.sqrt(np.mean(ripple(t[last], res[f"controller.{c}"][last]) ** 2))) for c in ("u_c", "u_n")}
+    evidence = f"fast ripple of u_n {fmt(rms['u_n'])}, of u_c {fmt(rms['u_c'])} (RMS over the last second)"
+    return (REPRODUCED if rms["u_n"] > rms["u_c"] else NOT_REPRODUCED), evidence
+
+
+first, last = (lambda rows: rows[0]), (lambda rows: rows[-1])
+
+FIGURES = (
+    (2, "constant law, three K_sigma", [
+        Claim("When K_sigma increases, the reaching time becomes small", trend("reaching_time_s", False, "T_r [s]")),
+        Claim("... but the chattering is high due to the high gain", trend("chattering_rms_N", True, "chatter [N]")),
+        Claim("The low gain makes the reaching time too long (T_r = 1.2 s)",
+              near("reaching_time_s", first, 1.2, 0.9, 1.5, "T_r [s]")),
+        Claim("... with a steady-state error (e_ss = 10 N)", near("steady_state_error_N", first, 10, 5, 20, "e_ss [N]")),
+    ]),
+    (3, "constant law, components for the nominal K_sigma", [
+        Claim("The total control input, affected by the discontinuous part, is oscillatory", ripple_share),
+        Claim("... slight high-frequency oscillations near the equilibrium manifold",
+              near("chattering_rms_N", first, 10, 1, 50, "chatter [N]")),
+    ]),
+    (4, "constant plus proportional law, three K_p", [
+        Claim("The reaching time is shorter than with only the constant law",
+              compare("reaching_time_s", 2, lambda a, b: a < b, "T_r [s]", "its low gain, the paper's T_r = 1.2 s")),
+        Claim("... with the same overshoot", compare("overshoot_pct", 2, lambda a, b: abs(a - b) <= 5, "overshoot [%]",
+                                                     "its low gain; same within 5 points")),
+        Claim("A small steady-state error (about 10 N) is observed",
+              near("steady_state_error_N", last, 10, 5, 20, "e_ss [N]")),
+        Claim("Making K_p large shortens the reaching time (section 3.4.4)", trend("reaching_time_s", False, "T_r [s]")),
+        Claim("... but induces a large chattering (section 3.4.4)", trend("chattering_rms_N", True, "chatter [N]")),
+    ]),
+    (5, "constant plus proportional law, components for the largest K_p", [
+        Claim("A major reduction in chattering of the control effort (against the constant law, Fig. 3)",
+              compare("control_activity", 3, lambda a, b: a <= 0.5 * b, "activity [1/s]", "at most half")),
+        Claim("... the control input is smooth",
+              compare("chattering_rms_N", 3, lambda a, b: a < b, "chatter [N]", "below the constant law's")),
+    ]),
+    (6, "power law, three alpha", [
+        Claim("As alpha increases, the reaching time becomes smaller", trend("reaching_time_s", False, "T_r [s]")),
+        Claim("... but the chattering is severe", trend("chattering_rms_N", True, "chatter [N]")),
+        Claim("... and the overshoot is high", trend("overshoot_pct", True, "overshoot [%]")),
+        Claim("For alpha = 0.025 the reaching time is too long (T_r about 1 s)",
+              near("reaching_time_s", first, 1.0, 0.75, 1.25, "T_r [s]")),
+    ]),
+    (7, "power law, components for alpha = 0.25", [
+        Claim("A major reduction in the control effort (against the constant law, Fig. 3)",
+              compare("control_activity", 3, lambda a, b: a <= 0.5 * b, "activity [1/s]", "at most half")),
+        Claim("... but the regulation is poor, with severe chattering",
+              compare("chattering_rms_N", 3, lambda a, b: a > b, "chatter [N]", "above the constant law's")),
+    ]),
+)
+
+
+def figures_section(run, figures):
+    out = ["## 2. The figures: the paper's statements against the runs",
+           "Each figure is run on the rig model (valve lag tau = 35 ms), F_d stepping from 0 to 1000 N at 5 s, "
+           "3 ms exchange step, gauss-seidel (the controller samples at t_k and its command holds over the step, "
+           "as on a digital controller), in two versions:",
+           "- **printed**: the gains exactly as printed, entered in eq (22) in m^5/s (`gain_form` 2);",
+           "- **rate**: gains in N/s (`gain_form` 1, d(sigma)/dt = -gamma on the design model) chosen by this rule: "
+           "the nominal setting of each law reaches a 1000 N step in 0.5 s by its own formula, and the other two "
+           "keep the paper's ratios to it. Constant law: K_sigma = 2000 N/s (eq 16), and 1600, 2400 for the "
+           "printed 4:5:6 (the paper names 4e-8 and 5e-8 only; 6e-8 is our assumption for the third, 'high' gain). "
+           "Constant plus proportional: K_p |sigma0| = K_sigma at the start, so eq (18) gives K_p = 2 ln 2 = "
+           "1.386 1/s and K_sigma = 1386 N/s; K_p = 1.040 and 0.0693 keep 0.02:0.015:0.001. Power law: alpha = 0.25 "
+           "(the nominal of Fig. 7) and K_sigma = 1000^0.75 / (0.75 x 0.5) = 474.2 from eq (20), kept for "
+           "alpha = 0.075 and 0.025 as the paper keeps K_sigma.",
+           "",
+           "Verdicts: *reproduced* when the runs show the stated effect (for a number, within the stated band), "
+           "*not reproduced* when they do not, *not comparable* when a run never reaches the surface.", ""]
+    for number, title, claims in FIGURES:
+        out.append(f"### Fig. {number}: {title}")
+        for form in ("printed", "rate"):
+            name = f"fig{number}-{form}"
+            sc, rows, path = run(name)
+            axes = sweep.axes_of(sweep.read_table(path))
+            axis = axes[0] if axes else ""
+            image = f"figures/{name}.png"
+            if axis:
+                sweep.plot(path, figures.parent / image, f"Fig. {number} ({form} gains): {title}")
+            else:
+                plots.components(run.results(name, rows[0]), figures.parent / image,
+                                 f"Fig. {number} ({form} gains): {title}")
+            f = FigureRuns(rows, axis, run, name, form)
+            out += ["", f"**{form} gains** (`{name}`): {sc.description}", ""]
+            out.append(table([axis.split(".")[-1] if axis else "run", *(SHORT[m] for m in NAMES)],
+                             [[r[axis] if axis else "nominal", *(r.get(m) for m in NAMES)] for r in rows]))
+            out += ["", table(["the paper says", "verdict", "evidence"],
+                              [[c.text, *c.check(f)] for c in claims]), "", f"![{name}]({image})", ""]
+    return out
+
+
+# --- 3. the design targets -------------------------------------------------------------------------------
+DESIGN = {1: ("design-constant", "rig-constant"), 2: ("design-proportional", "rig-proportional"),
+          3: ("design-power", "rig-power")}
+GAINS = {1: ("K_sigma",), 2: ("K_sigma", "K_p"), 3: ("alpha", "K_sigma")}
+
+
+def violations(row):
+    """[(metric, value)] of the targets a run misses; a run that never reaches misses the reaching target."""
+    if row["status"] != "ok":
+        return [("run", row["status"])]
+    return [(m, row.get(m)) for m, limit in TARGETS.items() if row.get(m) is None or row[m] > limit]
+
+
+def badness(row):
+    """Sort key: fewest missed targets, then the least total excess over them."""
+    missed = violations(row)
+    excess = sum(10.0 if v is None or isinstance(v, str) else v / TARGETS[m] - 1 for m, v in missed)
+    return len(missed), excess
+
+
+def design_rows(run, law):
+    """{(model, coupling): [(scenario, row)]} of every design sweep run for one law."""
+    groups = {}
+    for name, model in ((DESIGN[law][0], "design"), ("design-jacobi", "design"), (DESIGN[law][1], "rig")):
+        sc, rows, _ = run(name)
+        for r in rows:
+            p = controller_of(sc, {k: v for k, v in r.items() if k.startswith("controller.")})
+            if p.reaching_law != law:
+                continue
+            coupling = r.get("coupling") or sc.coupling
+            groups.setdefault((model, coupling), []).append((sc, r, p))
+    return groups
+
+
+def gains_text(p, law):
+    return ", ".join(f"{g} = {fmt(getattr(p, g))}" for g in GAINS[law])
+
+
+def design_section(run, figures):
+    out = ["## 3. The design targets at the paper's 3 ms step",
+           f"Targets: {TARGET_TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets "
+           "missed, then the least excess over them). Design model: static valve, 4 s runs; rig model: valve lag "
+           "35 ms, 20 s runs; F_d steps by 1000 N at 0.5 s. The full sweeps follow the summary.", ""]
+    summary, full = [], []
+    for law in (1, 2, 3):
+        groups = design_rows(run, law)
+        for (model, coupling), entries in sorted(groups.items()):
+            sc, best, p = min(entries, key=lambda e: badness(e[1]))
+            missed = violations(best)
+            summary.append([LAWS[law], model, coupling, gains_text(p, law),
+                            *(best.get(m) for m in TARGETS),
+                            "meets all" if not missed else "misses " + ", ".join(SHORT.get(m, m) for m, _ in missed)])
+            for sc_, r, p_ in entries:
+                full.append([LAWS[law], model, coupling, gains_text(p_, law), *(r.get(m) for m in TARGETS),
+                             r.get("chattering_freq_Hz"), "ok" if not violations(r) else
+                             ", ".join(SHORT.get(m, m) for m, _ in violations(r))])
+    headers = ["law", "model", "coupling", "gains (rate form)", *(SHORT[m] for m in TARGETS)]
+    out += [table([*headers, "verdict"], summary), ""]
+    met = [r for r in summary if r[-1] == "meets all"]
+    out.append(f"**{len(met)} of {len(summary)} law/model/coupling combinations meet all four targets at 3 ms.**")
+    out += ["", "### The sweeps", "", table([*headers, "chatter [Hz]", "misses"], full), ""]
+    return out
+
+
+# --- 4. why: the delay of the velocity term --------------------------------------------------------------
+def cause_section(run):
+    pp = PlantParameters()
+    k_h = delay_model.hydraulic_stiffness(pp.beta, pp.A_i, pp.A_o, pp.V_i, pp.V_o)
+    out = ["## 4. Why: the velocity term of eq (22) acts late",
+           "With Table 1, eq (22)'s velocity term u_c cancels the compression of the chambers by the piston's "
+           f"motion, k_h v with k_h = beta (A_i^2/V_i + A_o^2/V_o) = {k_h:.4g} N/m, against a load spring "
+           f"k_e = {pp.k_e:g} N/m. The reaching term u_n is small beside it (see the components figures). When "
+           "u_c acts a time d late, the uncancelled k_h d dv/dt turns the closed loop into "
+           "T F'' + F' = -gamma(sigma) with T = k_h d / k_e (`hydraulic_vsc.analysis.delay_model`): the held "
+           "command over a step makes d = h/2, the valve lag adds tau, jacobi coupling adds h. For the constant "
+           "law the model predicts the reaching time and overshoot in closed form; beside the runs:", ""]
+    rows = []
+    for name, model in (("design-constant", "design"), ("rig-constant", "rig")):
+        sc, runs, _ = run(name)
+        for r in runs:
+            coupling = r.get("coupling") or sc.coupling
+            if r["status"] != "ok" or r.get("reaching_time_s") is None:
+                continue
+            d = delay_model.delay(sc.step, pp.tau, coupling, model == "rig")
+            T = delay_model.effective_lag(k_h, pp.k_e, d)
+            t_r, overshoot = delay_model.constant_law_response(r["controller.K_sigma"], T, step_size(sc))
+            rows.append([model, coupling, r["controller.K_sigma"], f"{d * 1e3:g}", T, t_r, r["reaching_time_s"],
+                         overshoot, r["overshoot_pct"]])
+    out.append(table(["model", "coupling", "K_sigma [N/s]", "d [ms]", "T [s]", "T_r model [s]", "T_r run [s]",
+                      "overshoot model [%]", "overshoot run [%]"], rows))
+    out += ["", "So at 3 ms a constant law that reaches in 0.5 s overshoots by about K T / |sigma0| of the step "
+            "and a gain low enough not to overshoot is slow: the targets conflict through T. T shrinks with h "
+            "(section 1), and the valve lag makes it about 24 times longer on the rig. Under jacobi coupling on "
+            "the design model the extra step of delay meets the hydraulic mode (section 5) and the loop is unstable "
+            "at every gain (the design-jacobi runs).", ""]
+    return out
+
+
+def mode_section(run):
+    pp = PlantParameters()
+    k_h = delay_model.hydraulic_stiffness(pp.beta, pp.A_i, pp.A_o, pp.V_i, pp.V_o)
+    f_mode = np.sqrt((k_h + pp.k_e) / pp.m_a) / (2 * np.pi)
+    h = 0.003
+    alias = abs(f_mode - round(f_mode * h) / h)
+    sc, rows, _ = run("fig2-printed")
+    freqs = ", ".join(fmt(r.get("chattering_freq_Hz")) for r in rows)
+    out = ["## 5. The hydraulic mode and the 3 ms step",
+           f"The actuator's hydraulic mode is at sqrt((k_h + k_e)/m_a) / 2 pi = {f_mode:.0f} Hz, above the "
+           f"{0.5 / h:.1f} Hz Nyquist frequency of the 3 ms exchange: sampled, it appears at {alias:.0f} Hz. The "
+           f"printed gains of Fig. 2 chatter at {freqs} Hz: the aliased mode. The rate-form gains are about 500 "
+           "times smaller (K_sigma = 5e-8 m^5/s is 5e-8 / (V_i/beta) = "
+           f"{5e-8 / (pp.V_i / pp.beta):.3g} N/s) and excite it far less (section 3's chatter columns).", ""]
+    return out
+
+
+def write(out="docs/REPRODUCTION.md", workers=None, build_dir="build", progress=None, say=print):
+    """Run everything and write the report and its figures; return the report's path."""
+    started = time.perf_counter()
+    out = Path(out)
+    figures = out.parent / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    run = Runner(build_dir, workers, progress, say)
+    body = theory(run, figures) + figures_section(run, figures) + design_section(run, figures) + \
+        cause_section(run) + mode_section(run)
+    elapsed = time.perf_counter() - started
+    head = ["# Reproduction of the paper's experiments",
+            f"Generated by `hydraulic-vsc report` in {elapsed:.0f} s on {platform.machine()} "
+            f"({platform.python_implementation()} {platform.python_version()}); every number below comes from "
+            "the runs it made (their files are under BUILD/report/). Metrics are defined in the README.", ""]
+    with atomic_open(out) as f:
+        f.write("\n".join(head + body) + "\n")
+    return out

@@ -22,13 +22,20 @@ def sgn(s: float) -> float:
     return (s > 0.0) - (s < 0.0)
 
 
+def switch(p: ControllerParameters, sigma: float) -> float:
+    """sgn(sigma), or sat(sigma/phi) within the boundary layer phi > 0."""
+    if p.phi > 0.0 and abs(sigma) < p.phi:
+        return sigma / p.phi
+    return sgn(sigma)
+
+
 def gamma(p: ControllerParameters, sigma: float) -> float:
     """The reaching law gamma(sigma) of eqs (15), (17), (19), so that d(sigma)/dt = -gamma in rate form."""
     if p.reaching_law == CONSTANT:
-        return p.K_sigma * sgn(sigma)
+        return p.K_sigma * switch(p, sigma)
     if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:
-        return p.K_sigma * sgn(sigma) + p.K_p * sigma
-    return p.K_sigma * abs(sigma) ** p.alpha * sgn(sigma)
+        return p.K_sigma * switch(p, sigma) + p.K_p * sigma
+    return p.K_sigma * abs(sigma) ** p.alpha * switch(p, sigma)
 
 
 def reaching_time(p: ControllerParameters, sigma0: float) -> float:
@@ -64,12 +71,31 @@ def xi(p: ControllerParameters, p_i: float, p_o: float, extending: bool) -> floa
     return max(value, floor)
 
 
-def control(p: ControllerParameters, F: float, F_d: float, v: float, p_i: float, p_o: float) -> Command:
-    """u of eq (22) from the measured force F [N], velocity v [m/s], pressures p_i, p_o [Pa]."""
+def control(p: ControllerParameters, F: float, F_d: float, v: float, p_i: float, p_o: float,
+            a: float = 0.0) -> Command:
+    """u of eq (22) from the measured force F [N], velocity v [m/s], pressures p_i, p_o [Pa]; a [m/s2] is
+    the acceleration estimate that the option T_lead uses (see ControllerParameters)."""
     sigma = F - F_d
-    equivalent = (p.A_i ** 2 + p.A_o ** 2) * v
+    equivalent = (p.A_i ** 2 + p.A_o ** 2) * (v + p.T_lead * a)
     R = reaching_term(p, sigma)
     k = p.k_sp * xi(p, p_i, p_o, extending=equivalent + R >= 0.0)
     u_c, u_n = equivalent / k, R / k
     u = min(max(u_c + u_n, -p.u_max), p.u_max)
     return Command(u, u_c, u_n, sigma, k / p.k_sp)
+
+
+class Slope:
+    """The slope of a sampled signal between its last sample and the current value [unit/s]; 0 at first."""
+
+    def __init__(self):
+        self.previous = None    # (the sample at the last completed step, that step's length h)
+
+    def advance(self, value, h):
+        """A step of length h was taken from the sample `value`."""
+        self.previous = (value, h)
+
+    def value(self, current):
+        if self.previous is None:
+            return 0.0
+        v0, h = self.previous
+        return (current - v0) / h

@@ -29,6 +29,13 @@ class ControllerParameters:
     xi_floor: float = _p(0.05, "1", "guard of eq (22): xi is kept >= xi_floor times its value at "
                          "p_i = p_o = (p_s + p_e)/2, so u stays finite when a chamber reaches p_s or p_e",
                          min=0.0, max=1.0, positive=True)
+    phi: float = _p(0.0, "N", "beyond the paper, off at 0: a boundary layer, sgn(sigma) replaced by "
+                    "sat(sigma/phi) in the reaching laws, so the command is continuous within |sigma| < phi",
+                    min=0.0)
+    T_lead: float = _p(0.0, "s", "beyond the paper, off at 0: the velocity term of eq (22) uses the velocity "
+                       "predicted T_lead ahead, v + T_lead dv/dt (dv/dt from the last two samples), to make up "
+                       "for the lateness of the valve's response (h/2 of the held command, + tau of a valve lag, "
+                       "+ h of jacobi coupling)", min=0.0)
     k_sp: float = _p(12e-5, "m", "servo valve spool position gain (Table 1)", min=0.0, positive=True)
     C_d: float = _p(0.61, "1", "servo valve coefficient of discharge (Table 1)", min=0.0, max=1.0, positive=True)
     w: float = _p(2.75e-2, "m", "servo valve orifice area gradient (Table 1)", min=0.0, positive=True)

@@ -5,7 +5,7 @@ the master samples the measurements at t_k and the command u_k is held over [t_k
 """
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
-from hvsc_controller import ControllerParameters, control
+from hvsc_controller import ControllerParameters, Slope, control
 from hvsc_fmi import DescribedSlave
 
 INPUTS = (("F", "N", "measured hydraulic force"),
@@ -29,6 +29,7 @@ class VSCForceController(DescribedSlave):
         self.F = self.F_d = self.v = 0.0
         self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
         self._command = None
+        self.slope = Slope()   # of v, for the T_lead option
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
                          setter=lambda value, name=name: self._set_input(name, value))
@@ -47,7 +48,8 @@ class VSCForceController(DescribedSlave):
     @property
     def command(self):
         if self._command is None:
-            self._command = control(self.params, self.F, self.F_d, self.v, self.p_i, self.p_o)
+            self._command = control(self.params, self.F, self.F_d, self.v, self.p_i, self.p_o,
+                                    self.slope.value(self.v))
         return self._command
 
     def exit_initialization_mode(self):
@@ -58,4 +60,6 @@ class VSCForceController(DescribedSlave):
         self._command = None
 
     def do_step(self, current_time, step_size):
+        self.slope.advance(self.v, step_size)
+        self._command = None   # with T_lead the command depends on the sample before
         return True

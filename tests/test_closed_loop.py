@@ -31,3 +31,47 @@ def test_baseline_at_3ms_is_bounded_and_moves_towards_the_reference(fmu_dir):
     F = res["plant.F"]
     assert np.all(np.isfinite(F)) and np.all(F[res["time"] < 5] == 0)
     assert 500 < F[-1] < 2000
+
+
+def direct_loop(h, stop, t_step, controller, valve_dynamics):
+    """The gauss-seidel loop written directly on the plant and controller modules, without FMI: sample,
+    command, hold over h. The acceleration estimate for T_lead is the slope of the last two samples of v."""
+    from controller import ControllerParameters, Slope, control
+    from plant import HydraulicActuator, PlantParameters
+    plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
+    p, slope = ControllerParameters(**controller), Slope()
+    F = []
+    for k in range(int(round(stop / h)) + 1):
+        o = plant.outputs
+        c = control(p, o["F"], 1000.0 if k * h >= t_step - 1e-12 else 0.0, o["v"], o["p_i"], o["p_o"],
+                    slope.value(o["v"]))
+        F.append(o["F"])
+        plant.set_command(c.u)
+        slope.advance(o["v"], h)
+        plant.advance(h)
+    return np.array(F)
+
+
+@pytest.mark.parametrize("options", [{}, {"T_lead": 0.0015, "phi": 100.0}])
+def test_fmus_in_the_master_equal_the_direct_loop(fmu_dir, options):
+    """The wrappers add nothing to the loop, including the T_lead option's memory of the last sample."""
+    controller = {"K_sigma": 2000.0, **options}
+    sc = api.load_scenario()
+    sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
+    res = api.run(sc, set={"plant.valve_dynamics": False, **{f"controller.{k}": v for k, v in controller.items()}},
+                  stop_time=1.2, build_dir=fmu_dir)
+    F = direct_loop(0.003, 1.2, 0.1, controller, False)
+    assert len(F) == len(res["plant.F"])
+    assert np.max(np.abs(F - res["plant.F"])) < 1e-9 * 1000.0
+
+
+def test_velocity_lead_removes_the_sampling_lag_on_the_design_model(fmu_dir):
+    """At 3 ms the held command makes the velocity term h/2 late (T ~ 0.33 s, 16 % overshoot at
+    K_sigma = 2000); leading v by h/2, with a 100 N boundary layer against the relay's limit cycle,
+    brings the reaching time back near eq (16)'s 0.5 s without the overshoot (measured: 0.54 s, 1.8 %)."""
+    sc = api.load_scenario("design-constant")
+    plain = metrics.of_results(api.run(sc, set={"controller.K_sigma": 2000.0}, build_dir=fmu_dir))
+    led = metrics.of_results(api.run(sc, set={"controller.K_sigma": 2000.0, "controller.T_lead": 0.0015,
+                                              "controller.phi": 100.0}, build_dir=fmu_dir))
+    assert plain["overshoot_pct"] > 10 and plain["reaching_time_s"] > 0.75
+    assert led["overshoot_pct"] < 5 and led["reaching_time_s"] < 0.6 and led["steady_state_error_N"] < 10

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from controller import ControllerParameters, control, gamma, reaching_time, xi
+from controller import ControllerParameters, Slope, control, gamma, reaching_time, xi
 from plant import PlantParameters, derivatives
 
 G = 0.61 * 2.75e-2 * math.sqrt(2 / 847)
@@ -99,3 +99,22 @@ def test_reaching_time_integrates_the_reaching_law(law, extra):
     hit.terminal = True
     sol = solve_ivp(lambda t, s: [-gamma(p, abs(float(s[0])))], (0, 100), [1000.0], events=hit, rtol=1e-10, atol=1e-9)
     assert sol.t_events[0][0] == pytest.approx(reaching_time(p, 1000.0), rel=1e-6)
+
+
+def test_boundary_layer_and_velocity_lead_by_hand():
+    """phi: sgn -> sat(sigma/phi) inside |sigma| < phi; T_lead: the velocity term uses v + T_lead a."""
+    p = ControllerParameters(reaching_law=1, K_sigma=2000.0, phi=100.0)
+    assert gamma(p, -25.0) == pytest.approx(-500.0) and gamma(p, 250.0) == 2000.0
+    assert gamma(ControllerParameters(reaching_law=2, K_sigma=2000.0, K_p=2.0, phi=100.0), 50.0) == \
+        pytest.approx(1000.0 + 100.0)
+    lead = ControllerParameters(T_lead=0.002)
+    base = control(ControllerParameters(), 500.0, 1000.0, 0.011, 9e6, 9e6)
+    ahead = control(lead, 500.0, 1000.0, 0.01, 9e6, 9e6, a=0.5)   # 0.01 + 0.002 * 0.5 = 0.011
+    assert ahead.u_c == pytest.approx(base.u_c, rel=1e-12) and ahead.u_n == pytest.approx(base.u_n, rel=1e-12)
+
+
+def test_slope_of_the_last_two_samples():
+    s = Slope()
+    assert s.value(3.0) == 0.0        # no sample before
+    s.advance(1.0, 0.5)
+    assert s.value(3.0) == pytest.approx(4.0)

@@ -16,7 +16,8 @@ from .files import atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "read_csv", "CosimError", "RunFailed", "Results", "Scenario"]
+__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "read_csv", "CosimError", "RunFailed", "Results",
+           "Scenario"]
 
 
 def resolve_fmus(scenario, swap=None, build_dir="build"):

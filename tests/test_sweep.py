@@ -126,3 +126,35 @@ def test_cli_run_metrics_and_plot(tmp_path, fmu_dir):
     (tmp_path / "junk.csv").write_text("a,b\n1,2\n")
     bad = cli("plot", "junk.csv", cwd=tmp_path)
     assert bad.returncode == 2 and "not a result file" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_every_shipped_scenario_loads_and_its_grid_fits_the_fmus(fmu_dir):
+    """Each shipped scenario parses (with its base), and each sweep point names real parameters with
+    values in range: the check sweep.run makes before any run, here without running."""
+    from hydraulic_vsc.master import CoSimulation
+    from hydraulic_vsc.scenario import shipped
+    names = shipped()
+    assert {"baseline", "fig2-printed", "fig7-rate", "ideal-power", "design-jacobi", "remedy-rig"} <= set(names)
+    for name in names:
+        sc = api.load_scenario(name)
+        assert sc.description and sc.fmus == {"controller": "VSCForceController", "plant": "HydraulicActuator"}
+        fmus = api.resolve_fmus(sc, build_dir=fmu_dir)
+        for point in sweep.grid(sc):
+            settings, options = sweep.split_point(point)
+            CoSimulation(fmus, sc.connections, sc.signals, {**sc.parameters, **settings})
+
+
+def test_base_merges_parameters_and_refuses_cycles(tmp_path):
+    (tmp_path / "a.json").write_text(json.dumps({"base": "baseline", "parameters": {"plant.beta": 7e8},
+                                                 "stop_time": 2.0}))
+    (tmp_path / "b.json").write_text(json.dumps({"base": "a.json", "parameters": {"controller.K_sigma": 10.0}}))
+    sc = api.load_scenario(str(tmp_path / "b.json"))
+    assert sc.parameters == {"plant.beta": 7e8, "controller.K_sigma": 10.0} and sc.stop_time == 2.0
+    assert sc.connections == api.load_scenario().connections
+    (tmp_path / "c.json").write_text(json.dumps({"base": "d.json"}))
+    (tmp_path / "d.json").write_text(json.dumps({"base": "c.json"}))
+    with pytest.raises(CosimError, match="without a cycle"):
+        api.load_scenario(str(tmp_path / "c.json"))
+    (tmp_path / "e.json").write_text(json.dumps({"base": "missing.json"}))
+    with pytest.raises(CosimError, match="scenario not found: missing.json"):
+        api.load_scenario(str(tmp_path / "e.json"))

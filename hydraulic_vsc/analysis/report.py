@@ -20,6 +20,8 @@ from . import delay_model, plots
 from .metrics import NAMES, ripple, step_index
 
 TARGETS = {"reaching_time_s": 0.65, "overshoot_pct": 10.0, "steady_state_error_N": 10.0, "chattering_rms_N": 5.0}
+CHATTER_FLOOR = 1.0     # N: a ripple smaller than this is not the chattering the paper describes
+U_FLOOR = 1e-4          # of u (0.012 um of spool travel): below it u has no fast oscillation
 TARGET_TEXT = ("reaching time <= 0.65 s (the paper's 'about 0.5 s'), overshoot < 10 %, steady-state error < 10 N, "
                "chattering RMS < 5 N (the paper's 'without chattering')")
 LAWS = {1: "constant", 2: "constant plus proportional", 3: "power"}
@@ -79,7 +81,7 @@ THEORY = (("ideal-constant", "constant, eq (16)"), ("ideal-proportional", "const
           ("ideal-power", "power, eq (20)"))
 
 
-def theory(run, figures):
+def theory(run, figures, facts):
     out = ["## 1. Theory check: the ideal limit",
            "Static valve (x_sp = k_sp u, the design model of eq 22), gauss-seidel coupling (no extra delay), "
            "the exchange step shrinking from 3 ms. The reaching time should tend to the formula.", ""]
@@ -94,6 +96,11 @@ def theory(run, figures):
             t = r["reaching_time_s"]
             body.append([label, f"{r['step'] * 1e3:g}", formula, t,
                          "" if t is None else f"{100 * (t - formula) / formula:+.2f}"])
+        smallest = min(rows, key=lambda r: r["step"])
+        if smallest["reaching_time_s"] is not None:
+            facts.setdefault("theory", []).append(
+                f"{label}: {fmt(smallest['reaching_time_s'])} s at {smallest['step'] * 1e3:g} ms against "
+                f"{fmt(formula)} s ({fmt(max(rows, key=lambda r: r['step'])['reaching_time_s'])} s at 3 ms)")
     out.append(table(["law", "step h [ms]", "formula T_r [s]", "simulated T_r [s]", "error [%]"], body))
     plots.convergence(series, figures / "theory-convergence.png", "Reaching time against exchange step (static valve)")
     out += ["", "![convergence](figures/theory-convergence.png)", "",
@@ -132,7 +139,8 @@ def _values(rows, metric):
     return [r.get(metric) for r in rows]
 
 
-def trend(metric, rising, label):
+def trend(metric, rising, label, floor=None):
+    """The metric rises (or falls) with the figure's setting; below `floor` the effect is absent."""
     def check(f):
         rows = f.sorted()
         values = _values(rows, metric)
@@ -140,6 +148,8 @@ def trend(metric, rising, label):
             ", ".join(fmt(r[f.axis]) for r in rows)
         if None in values:
             return NOT_COMPARABLE, evidence + " (a run never got there)"
+        if floor is not None and max(values) < floor:
+            return NOT_REPRODUCED, evidence + f" (all below {floor:g}: none to speak of)"
         pairs = list(zip(values, values[1:]))
         ok = all(b > a for a, b in pairs) if rising else all(b < a for a, b in pairs)
         return (REPRODUCED if ok else NOT_REPRODUCED), evidence
@@ -179,18 +189,22 @@ def ripple_share(f):
     last = t >= t[-1] - 1.0
     rms = {c: float(np.sqrt(np.mean(ripple(t[last], res[f"controller.{c}"][last]) ** 2))) for c in ("u_c", "u_n")}
     evidence = f"fast ripple of u_n {fmt(rms['u_n'])}, of u_c {fmt(rms['u_c'])} (RMS over the last second)"
+    if max(rms.values()) < U_FLOOR:
+        return NOT_REPRODUCED, evidence + f" (below {U_FLOOR:g}: u does not oscillate)"
     return (REPRODUCED if rms["u_n"] > rms["u_c"] else NOT_REPRODUCED), evidence
 
 
 first, last = (lambda rows: rows[0]), (lambda rows: rows[-1])
+CHATTER_RISES = trend("chattering_rms_N", True, "chatter [N]", CHATTER_FLOOR)
 
 FIGURES = (
     (2, "constant law, three K_sigma", [
         Claim("When K_sigma increases, the reaching time becomes small", trend("reaching_time_s", False, "T_r [s]")),
-        Claim("... but the chattering is high due to the high gain", trend("chattering_rms_N", True, "chatter [N]")),
+        Claim("... but the chattering is high due to the high gain", CHATTER_RISES),
         Claim("The low gain makes the reaching time too long (T_r = 1.2 s)",
               near("reaching_time_s", first, 1.2, 0.9, 1.5, "T_r [s]")),
-        Claim("... with a steady-state error (e_ss = 10 N)", near("steady_state_error_N", first, 10, 5, 20, "e_ss [N]")),
+        Claim("... with a steady-state error (e_ss = 10 N)",
+              near("steady_state_error_N", first, 10, 5, 20, "e_ss [N]")),
     ]),
     (3, "constant law, components for the nominal K_sigma", [
         Claim("The total control input, affected by the discontinuous part, is oscillatory", ripple_share),
@@ -204,8 +218,9 @@ FIGURES = (
                                                      "its low gain; same within 5 points")),
         Claim("A small steady-state error (about 10 N) is observed",
               near("steady_state_error_N", last, 10, 5, 20, "e_ss [N]")),
-        Claim("Making K_p large shortens the reaching time (section 3.4.4)", trend("reaching_time_s", False, "T_r [s]")),
-        Claim("... but induces a large chattering (section 3.4.4)", trend("chattering_rms_N", True, "chatter [N]")),
+        Claim("Making K_p large shortens the reaching time (section 3.4.4)",
+              trend("reaching_time_s", False, "T_r [s]")),
+        Claim("... but induces a large chattering (section 3.4.4)", CHATTER_RISES),
     ]),
     (5, "constant plus proportional law, components for the largest K_p", [
         Claim("A major reduction in chattering of the control effort (against the constant law, Fig. 3)",
@@ -215,7 +230,7 @@ FIGURES = (
     ]),
     (6, "power law, three alpha", [
         Claim("As alpha increases, the reaching time becomes smaller", trend("reaching_time_s", False, "T_r [s]")),
-        Claim("... but the chattering is severe", trend("chattering_rms_N", True, "chatter [N]")),
+        Claim("... but the chattering is severe", CHATTER_RISES),
         Claim("... and the overshoot is high", trend("overshoot_pct", True, "overshoot [%]")),
         Claim("For alpha = 0.025 the reaching time is too long (T_r about 1 s)",
               near("reaching_time_s", first, 1.0, 0.75, 1.25, "T_r [s]")),
@@ -229,7 +244,7 @@ FIGURES = (
 )
 
 
-def figures_section(run, figures):
+def figures_section(run, figures, facts):
     out = ["## 2. The figures: the paper's statements against the runs",
            "Each figure is run on the rig model (valve lag tau = 35 ms), F_d stepping from 0 to 1000 N at 5 s, "
            "3 ms exchange step, gauss-seidel (the controller samples at t_k and its command holds over the step, "
@@ -263,8 +278,11 @@ def figures_section(run, figures):
             out += ["", f"**{form} gains** (`{name}`): {sc.description}", ""]
             out.append(table([axis.split(".")[-1] if axis else "run", *(SHORT[m] for m in NAMES)],
                              [[r[axis] if axis else "nominal", *(r.get(m) for m in NAMES)] for r in rows]))
-            out += ["", table(["the paper says", "verdict", "evidence"],
-                              [[c.text, *c.check(f)] for c in claims]), "", f"![{name}]({image})", ""]
+            verdicts = [[c.text, *c.check(f)] for c in claims]
+            tally = facts.setdefault(form, {})
+            for _, verdict, _ in verdicts:
+                tally[verdict] = tally.get(verdict, 0) + 1
+            out += ["", table(["the paper says", "verdict", "evidence"], verdicts), "", f"![{name}]({image})", ""]
     return out
 
 
@@ -306,7 +324,7 @@ def gains_text(p, law):
     return ", ".join(f"{g} = {fmt(getattr(p, g))}" for g in GAINS[law])
 
 
-def design_section(run, figures):
+def design_section(run, facts):
     out = ["## 3. The design targets at the paper's 3 ms step",
            f"Targets: {TARGET_TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets "
            "missed, then the least excess over them). Design model: static valve, 4 s runs; rig model: valve lag "
@@ -327,13 +345,14 @@ def design_section(run, figures):
     headers = ["law", "model", "coupling", "gains (rate form)", *(SHORT[m] for m in TARGETS)]
     out += [table([*headers, "verdict"], summary), ""]
     met = [r for r in summary if r[-1] == "meets all"]
-    out.append(f"**{len(met)} of {len(summary)} law/model/coupling combinations meet all four targets at 3 ms.**")
+    facts["design"] = f"{len(met)} of {len(summary)} law/model/coupling combinations meet all four targets at 3 ms"
+    out.append(f"**{facts['design']}.**")
     out += ["", "### The sweeps", "", table([*headers, "chatter [Hz]", "misses"], full), ""]
     return out
 
 
 # --- 4. why: the delay of the velocity term --------------------------------------------------------------
-def cause_section(run):
+def cause_section(run, facts):
     pp = PlantParameters()
     k_h = delay_model.hydraulic_stiffness(pp.beta, pp.A_i, pp.A_o, pp.V_i, pp.V_o)
     out = ["## 4. Why: the velocity term of eq (22) acts late",
@@ -356,17 +375,30 @@ def cause_section(run):
             t_r, overshoot = delay_model.constant_law_response(r["controller.K_sigma"], T, step_size(sc))
             rows.append([model, coupling, r["controller.K_sigma"], f"{d * 1e3:g}", T, t_r, r["reaching_time_s"],
                          overshoot, r["overshoot_pct"]])
+            facts.setdefault("lag", {})[(model, coupling)] = T
+            facts.setdefault("model_error", []).append(abs(t_r - r["reaching_time_s"]) / r["reaching_time_s"])
     out.append(table(["model", "coupling", "K_sigma [N/s]", "d [ms]", "T [s]", "T_r model [s]", "T_r run [s]",
                       "overshoot model [%]", "overshoot run [%]"], rows))
-    out += ["", "So at 3 ms a constant law that reaches in 0.5 s overshoots by about K T / |sigma0| of the step "
-            "and a gain low enough not to overshoot is slow: the targets conflict through T. T shrinks with h "
-            "(section 1), and the valve lag makes it about 24 times longer on the rig. Under jacobi coupling on "
-            "the design model the extra step of delay meets the hydraulic mode (section 5) and the loop is unstable "
-            "at every gain (the design-jacobi runs).", ""]
+    lag = facts.get("lag", {})
+    _, rig, _ = run("rig-constant")
+    pairs = {}
+    for r in rig:
+        pairs.setdefault(r["controller.K_sigma"], {})[r["coupling"]] = r.get("reaching_time_s")
+    spread = max(abs(c["jacobi"] - c["gauss-seidel"]) / c["gauss-seidel"] for c in pairs.values()
+                 if None not in c.values() and len(c) == 2)
+    sc, jacobi, _ = run("design-jacobi")
+    diverged = [r for r in jacobi if r["status"] != "ok" or (r.get("overshoot_pct") or 0) > 100]
+    out += ["", "So at 3 ms a gain that reaches in about 0.5 s overshoots and a gain low enough not to overshoot is "
+            "slow: the targets conflict through T, which shrinks with h (section 1). The valve lag makes T "
+            f"{lag[('rig', 'gauss-seidel')] / lag[('design', 'gauss-seidel')]:.0f} times longer on the rig. "
+            f"Under jacobi coupling on the design model {len(diverged)} of {len(jacobi)} runs (design-jacobi, all "
+            "three laws) overshoot by more than 100 %: the extra step of delay against the hydraulic mode "
+            "(section 5) makes the loop unstable, whatever the gain. On the rig the valve lag filters that mode: "
+            f"the constant law's reaching times under the two couplings differ by {100 * spread:.0f} % at most.", ""]
     return out
 
 
-def mode_section(run):
+def mode_section(run, facts):
     pp = PlantParameters()
     k_h = delay_model.hydraulic_stiffness(pp.beta, pp.A_i, pp.A_o, pp.V_i, pp.V_o)
     f_mode = np.sqrt((k_h + pp.k_e) / pp.m_a) / (2 * np.pi)
@@ -374,6 +406,7 @@ def mode_section(run):
     alias = abs(f_mode - round(f_mode * h) / h)
     sc, rows, _ = run("fig2-printed")
     freqs = ", ".join(fmt(r.get("chattering_freq_Hz")) for r in rows)
+    facts["mode"] = (f_mode, alias, freqs)
     out = ["## 5. The hydraulic mode and the 3 ms step",
            f"The actuator's hydraulic mode is at sqrt((k_h + k_e)/m_a) / 2 pi = {f_mode:.0f} Hz, above the "
            f"{0.5 / h:.1f} Hz Nyquist frequency of the 3 ms exchange: sampled, it appears at {alias:.0f} Hz. The "
@@ -383,6 +416,65 @@ def mode_section(run):
     return out
 
 
+# --- 6. remedies beyond the paper ----------------------------------------------------------------------
+REMEDIES = (("remedy-design", "design"), ("remedy-rig", "rig"))
+
+
+def remedy_section(run, facts):
+    out = ["## 6. Remedies beyond the paper (controller options, off by default)",
+           "Two options of the controller FMU, both 0 (off) by default: `T_lead` [s] makes the velocity term use "
+           "v + T_lead dv/dt, the slope taken from the last two samples, to make up for the lateness d of "
+           "section 4; `phi` [N] is a boundary layer, sgn(sigma) -> sat(sigma/phi), against the relay's limit "
+           "cycle once the lag is gone. T_lead must match d: leading by more than d makes T negative, and the "
+           "loop unstable (e.g. T_lead = 1.5 ms at a 1 ms step).", ""]
+    rows = []
+    for name, model in REMEDIES:
+        sc, runs, _ = run(name)
+        for r in runs:
+            p = controller_of(sc, {k: v for k, v in r.items() if k.startswith("controller.")})
+            missed = violations(r)
+            rows.append([model, LAWS[p.reaching_law], gains_text(p, p.reaching_law), p.T_lead * 1e3, p.phi,
+                         *(r.get(m) for m in TARGETS),
+                         "meets all" if not missed else ", ".join(SHORT.get(m, m) for m, _ in missed)])
+            if not missed:
+                facts.setdefault("remedy", []).append(f"{LAWS[p.reaching_law]} law on the {model} model "
+                                                      f"(T_lead = {p.T_lead * 1e3:g} ms, phi = {p.phi:g} N)")
+    out.append(table(["model", "law", "gains", "T_lead [ms]", "phi [N]", *(SHORT[m] for m in TARGETS), "misses"],
+                     rows))
+    sc, rig, _ = run("remedy-rig")
+    best = min(rig, key=badness)
+    if violations(best):
+        out += ["", "On the rig the valve lag is a first-order lag, not a delay, and a lead of v extrapolated 12 "
+                "steps from two samples only approximates its inverse. The best rig setting here reaches in "
+                f"{fmt(best.get('reaching_time_s'))} s with {fmt(best.get('overshoot_pct'))} % overshoot and "
+                f"{fmt(best.get('steady_state_error_N'))} N error (against {fmt(rig[0].get('reaching_time_s'))} s, "
+                f"{fmt(rig[0].get('overshoot_pct'))} % without the options).", ""]
+    return out
+
+
+def summary(facts):
+    out = ["## Summary"]
+    out += [f"- Theory check (static valve, shrinking step): " + "; ".join(facts.get("theory", [])) + "."]
+    for form in ("printed", "rate"):
+        tally = facts.get(form, {})
+        out.append(f"- The paper's statements with the {form} gains: " +
+                   ", ".join(f"{n} {v}" for v, n in sorted(tally.items())) + " (section 2).")
+    lag = facts.get("lag", {})
+    if lag:
+        out.append(f"- The cause (section 4): the velocity term acts late, a lag T = k_h d / k_e on the sliding "
+                   f"dynamics: T = {fmt(lag.get(('design', 'gauss-seidel')))} s on the design model at 3 ms and "
+                   f"{fmt(lag.get(('rig', 'gauss-seidel')))} s with the 35 ms valve lag; this model predicts the "
+                   f"constant law's reaching time within {100 * max(facts['model_error']):.0f} % in every run.")
+    out.append(f"- Design targets (section 3): {facts.get('design', '')}.")
+    f_mode, alias, freqs = facts["mode"]
+    out.append(f"- The printed gains chatter at {freqs} Hz, the {f_mode:.0f} Hz hydraulic mode aliased by the "
+               f"3 ms step (section 5).")
+    met = facts.get("remedy", [])
+    out.append("- Remedies (section 6): " + ("all targets met by the " + "; ".join(met) if met else
+                                            "no setting meets all targets") + ".")
+    return out + [""]
+
+
 def write(out="docs/REPRODUCTION.md", workers=None, build_dir="build", progress=None, say=print):
     """Run everything and write the report and its figures; return the report's path."""
     started = time.perf_counter()
@@ -390,13 +482,14 @@ def write(out="docs/REPRODUCTION.md", workers=None, build_dir="build", progress=
     figures = out.parent / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     run = Runner(build_dir, workers, progress, say)
-    body = theory(run, figures) + figures_section(run, figures) + design_section(run, figures) + \
-        cause_section(run) + mode_section(run)
+    facts = {}
+    body = theory(run, figures, facts) + figures_section(run, figures, facts) + design_section(run, facts) + \
+        cause_section(run, facts) + mode_section(run, facts) + remedy_section(run, facts)
     elapsed = time.perf_counter() - started
     head = ["# Reproduction of the paper's experiments",
             f"Generated by `hydraulic-vsc report` in {elapsed:.0f} s on {platform.machine()} "
             f"({platform.python_implementation()} {platform.python_version()}); every number below comes from "
             "the runs it made (their files are under BUILD/report/). Metrics are defined in the README.", ""]
     with atomic_open(out) as f:
-        f.write("\n".join(head + body) + "\n")
+        f.write("\n".join(head + summary(facts) + body) + "\n")
     return out

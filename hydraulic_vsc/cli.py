@@ -118,8 +118,9 @@ def cmd_build(args):
 def cmd_run(args):
     started = time.perf_counter()
     try:
-        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), step=args.step, stop_time=args.stop_time,
-                          coupling=args.coupling, build_dir=args.build_dir, verbose=args.verbose)
+        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), step=args.step,
+                          stop_time=args.stop_time, coupling=args.coupling, build_dir=args.build_dir,
+                          verbose=args.verbose)
     except RunFailed as e:
         if len(e.results.time):
             api.write_csv(e.results, args.out)
@@ -196,7 +197,7 @@ def cmd_plot(args):
 
 
 def cmd_report(args):
-    from .analysis import report
+    from .analysis import report   # here, not at the top: it pulls in scipy.optimize, which no other command needs
     path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress)
     print(f"wrote {path}")
 

@@ -2,8 +2,8 @@
 
 The grid is the product of the scenario's "sweep" axes (or its list of points) and the axes given here,
 which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run
-options "step", "stop_time", "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a run: its settings, status,
-metrics, error) to table.csv. A run that fails is recorded as failed with its error, and the others go on.
+options "step", "stop_time", "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a
+run: its settings, status, metrics, error) to table.csv. A run that fails is recorded as failed with its error, and the others go on.
 
 Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
 and the GIL would serialise threads anyway.

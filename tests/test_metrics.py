@@ -74,7 +74,8 @@ def test_overshoot_of_a_second_order_step_response():
     t = grid(h=1e-4)
     s = np.clip(t - 1.0, 0.0, None)
     wd = wn * math.sqrt(1 - zeta ** 2)
-    F = np.where(t >= 1.0, 1000.0 * (1 - np.exp(-zeta * wn * s) * (np.cos(wd * s) + zeta * wn / wd * np.sin(wd * s))), 0)
+    F = np.where(t >= 1.0, 1000.0 * (1 - np.exp(-zeta * wn * s) * (np.cos(wd * s) + zeta * wn / wd * np.sin(wd * s))),
+                 0.0)
     m = metrics.compute(t, F, step(t), np.zeros_like(t))
     assert m["overshoot_pct"] == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2)), abs=1e-3)
     assert m["reaching_time_s"] == pytest.approx((math.pi - math.acos(zeta)) / wd, abs=1e-4)

@@ -28,7 +28,8 @@ def test_grid_is_the_product_of_the_axes_and_vary_replaces_an_axis():
                       for k in (1, 2) for c in ("gauss-seidel", "jacobi")]
     with pytest.raises(CosimError, match="must be INSTANCE.NAME or one of step"):
         sweep.grid(sc, {"K_sigma": [1]})
-    sc.sweep = [{"controller.alpha": 0.25, "controller.K_sigma": 474.2}, {"controller.alpha": 0.5, "controller.K_sigma": 63.2}]
+    sc.sweep = [{"controller.alpha": 0.25, "controller.K_sigma": 474.2},
+                {"controller.alpha": 0.5, "controller.K_sigma": 63.2}]
     assert sweep.grid(sc, {"coupling": ["jacobi"]}) == [{**p, "coupling": "jacobi"} for p in sc.sweep]
     assert sweep.grid(sc, {"controller.alpha": [0.1]}) == [{"controller.K_sigma": k, "controller.alpha": 0.1}
                                                            for k in (474.2, 63.2)]

@@ -3,6 +3,7 @@
 Every number in the report comes from a run made here, through the shipped scenarios (ideal-*, fig*-printed,
 fig*-rate, design-*, rig-*); the runs' files stay under BUILD/report/ for inspection.
 """
+import math
 import platform
 import time
 from dataclasses import dataclass
@@ -358,7 +359,7 @@ def cause_section(run, facts):
     out = ["## 4. Why: the velocity term of eq (22) acts late",
            "With Table 1, eq (22)'s velocity term u_c cancels the compression of the chambers by the piston's "
            f"motion, k_h v with k_h = beta (A_i^2/V_i + A_o^2/V_o) = {k_h:.4g} N/m, against a load spring "
-           f"k_e = {pp.k_e:g} N/m. The reaching term u_n is small beside it (see the components figures). When "
+           f"k_e = {pp.k_e:g} N/m. With the rate-form gains the reaching term u_n is small beside it (section 7). When "
            "u_c acts a time d late, the uncancelled k_h d dv/dt turns the closed loop into "
            "T F'' + F' = -gamma(sigma) with T = k_h d / k_e (`hydraulic_vsc.analysis.delay_model`): the held "
            "command over a step makes d = h/2, the valve lag adds tau, jacobi coupling adds h. For the constant "
@@ -452,6 +453,61 @@ def remedy_section(run, facts):
     return out
 
 
+# --- 7. the prototype's claims ----------------------------------------------------------------------------
+def prototype_section(run, facts):
+    out = ["## 7. The claims of the quick prototype (issue 3), checked", ""]
+    rows = []
+    shares = []
+    for form in ("rate", "printed"):
+        name = f"fig3-{form}"
+        _, runs, _ = run(name)
+        res = run.results(name, runs[0])
+        after = res.time >= res.time[step_index(res["controller.F_d"])]
+        rms = {c: float(np.sqrt(np.mean(res[f"controller.{c}"][after] ** 2))) for c in ("u_c", "u_n")}
+        shares.append(f"{form} gains: RMS u_c / RMS u_n = {rms['u_c'] / rms['u_n']:.3g}")
+        facts.setdefault("share", {})[form] = rms["u_c"] / rms["u_n"]
+    share = facts["share"]
+    rows.append(["With Table 1 the velocity term of eq (22) carries most of the command",
+                 "confirmed for the rate-form gains, reversed for the printed ones"
+                 if share["rate"] > 1 > share["printed"] else
+                 "confirmed" if min(share.values()) > 1 else "refuted" if max(share.values()) < 1 else "mixed",
+                 "; ".join(shares) + " (Fig. 3 runs, after the step)"])
+    _, printed, _ = run("fig2-printed")
+    _, rate, _ = run("fig2-rate")
+    f_mode, alias, _ = facts["mode"]
+    ring = [r for r in printed if (r.get("chattering_rms_N") or 0) > CHATTER_FLOOR and
+            abs((r.get("chattering_freq_Hz") or 0) - alias) < 10]
+    quiet = [r for r in rate if (r.get("chattering_rms_N") or 0) < CHATTER_FLOOR]
+    rows.append([f"At 3 ms the {f_mode:.0f} Hz hydraulic mode aliases and the constant law rings",
+                 f"confirmed for the printed gains ({len(ring)} of {len(printed)} ring near {alias:.0f} Hz); "
+                 f"refuted for the rate-form gains ({len(quiet)} of {len(rate)} below {CHATTER_FLOOR:g} N)",
+                 "chatter of fig2-printed: " + ", ".join(f"{fmt(r.get('chattering_rms_N'))} N at "
+                                                         f"{fmt(r.get('chattering_freq_Hz'))} Hz" for r in printed)])
+    _, design, _ = run("design-constant")
+    _, rig, _ = run("rig-constant")
+    common = sorted({r["controller.K_sigma"] for r in design} & {r["controller.K_sigma"] for r in rig
+                                                                 if r["coupling"] == "gauss-seidel"})
+    pairs = [(next(r for r in design if r["controller.K_sigma"] == K),
+              next(r for r in rig if r["controller.K_sigma"] == K and r["coupling"] == "gauss-seidel")) for K in common]
+    bounded = all(r["status"] == "ok" and (r.get("steady_state_error_N") or 0) < 1000 for r in rig)
+    slower = all((b.get("reaching_time_s") or math.inf) > (a.get("reaching_time_s") or 0) for a, b in pairs)
+    rows.append(["A 35 ms valve lag slows and destabilises the loop",
+                 ("slows: confirmed" if slower else "slows: refuted") + "; destabilises: " +
+                 ("only as lost damping (more overshoot), no run diverges" if bounded else "confirmed, runs diverge"),
+                 "; ".join(f"K_sigma = {fmt(a['controller.K_sigma'])}: T_r {fmt(a.get('reaching_time_s'))} -> "
+                           f"{fmt(b.get('reaching_time_s'))} s, overshoot {fmt(a.get('overshoot_pct'))} -> "
+                           f"{fmt(b.get('overshoot_pct'))} %" for a, b in pairs) + " (design -> rig, gauss-seidel)"])
+    _, jacobi, _ = run("design-jacobi")
+    wild = [r for r in jacobi if (r.get("overshoot_pct") or 0) > 100]
+    rig_wild = [r for r in rig if r["coupling"] == "jacobi" and (r.get("overshoot_pct") or 0) > 100]
+    rows.append(["Jacobi coupling's extra step of delay can make the loop unstable",
+                 f"confirmed on the design model ({len(wild)} of {len(jacobi)} runs); not on the rig "
+                 f"({len(rig_wild)} of {len([r for r in rig if r['coupling'] == 'jacobi'])})",
+                 "design-jacobi overshoot: " + ", ".join(f"{fmt(r.get('overshoot_pct'))} %" for r in jacobi)])
+    out.append(table(["the prototype said", "our runs", "evidence"], rows))
+    return out + [""]
+
+
 def summary(facts):
     out = ["## Summary"]
     out += [f"- Theory check (static valve, shrinking step): " + "; ".join(facts.get("theory", [])) + "."]
@@ -469,6 +525,11 @@ def summary(facts):
     f_mode, alias, freqs = facts["mode"]
     out.append(f"- The printed gains chatter at {freqs} Hz, the {f_mode:.0f} Hz hydraulic mode aliased by the "
                f"3 ms step (section 5).")
+    share = facts.get("share", {})
+    if share:
+        out.append(f"- The velocity term u_c carries {share['rate']:.0f} times the reaching term u_n (RMS, Fig. 3, "
+                   f"rate-form gains); with the printed gains u_n is {1 / share['printed']:.1f} times u_c "
+                   "(section 7).")
     met = facts.get("remedy", [])
     out.append("- Remedies (section 6): " + ("all targets met by the " + "; ".join(met) if met else
                                             "no setting meets all targets") + ".")
@@ -484,7 +545,8 @@ def write(out="docs/REPRODUCTION.md", workers=None, build_dir="build", progress=
     run = Runner(build_dir, workers, progress, say)
     facts = {}
     body = theory(run, figures, facts) + figures_section(run, figures, facts) + design_section(run, facts) + \
-        cause_section(run, facts) + mode_section(run, facts) + remedy_section(run, facts)
+        cause_section(run, facts) + mode_section(run, facts) + remedy_section(run, facts) + \
+        prototype_section(run, facts)
     elapsed = time.perf_counter() - started
     head = ["# Reproduction of the paper's experiments",
             f"Generated by `hydraulic-vsc report` in {elapsed:.0f} s on {platform.machine()} "

@@ -50,7 +50,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), sc.connections, sc.signals, parameters,
-                          folder=sc.folder, verbose=verbose)
+                          folder=sc.folder, verbose=verbose, names=sc.names)
     return system.run(step if step is not None else sc.step,
                       stop_time if stop_time is not None else sc.stop_time,
                       sc.start_time, coupling or sc.coupling)

@@ -15,7 +15,7 @@ from pathlib import Path
 from .master import COUPLINGS, CosimError
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
-        "coupling", "sweep"}
+        "coupling", "sweep", "names"}
 BASELINE = "baseline"
 
 
@@ -30,6 +30,7 @@ class Scenario:
     stop_time: float = 10.0
     coupling: str = "gauss-seidel"
     sweep: dict = field(default_factory=dict)   # a grid {axis: [values]} or a list of points [{axis: value}]
+    names: dict = field(default_factory=dict)   # {instance: {system name: the FMU's own name}}
     description: str = ""
     folder: Path = Path(".")
 
@@ -82,14 +83,19 @@ def _parse(data, folder, label):
     unknown = set(data) - KEYS
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
-    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict)):
+    for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
+                      ("names", dict)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):
         raise CosimError(f"scenario {label}: 'fmus' must name at least one FMU")
-    if not all(isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c)
+    if not all((isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c)) or isinstance(c, dict)
                for c in data.get("connections", [])):
-        raise CosimError(f"scenario {label}: each connection must be [\"a.output\", \"b.input\"]")
+        raise CosimError(f"scenario {label}: each connection must be [\"a.output\", \"b.input\"] or "
+                         f"{{\"from\": ..., \"to\": ..., \"factor\": ..., \"offset\": ...}}")
+    if not all(isinstance(m, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in m.items())
+               for m in data.get("names", {}).values()):
+        raise CosimError(f"scenario {label}: 'names' maps an instance to {{\"system name\": \"FMU name\"}}")
     sweep = data.get("sweep", {})
     if isinstance(sweep, dict):
         if not all(isinstance(values, list) and values for values in sweep.values()):

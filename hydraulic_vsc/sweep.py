@@ -104,7 +104,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     parameters = {**sc.parameters, **(set or {})}
     for point in points:   # bad names and values fail here, in one line, before any run starts
         settings, _ = split_point(point)
-        CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder)
+        CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder,
+                     names=sc.names)
     out_dir = Path(out_dir)
     try:
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)

@@ -9,3 +9,10 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build.ensure_built(out, force=True)
     return out
+
+
+@pytest.fixture(scope="session")
+def c_plant(tmp_path_factory):
+    """tests/fmus_c/HydraulicPlantC.fmu, compiled from C: the actuator with other names and units."""
+    import cfmu
+    return cfmu.build("HydraulicPlantC", tmp_path_factory.mktemp("cfmu"))

@@ -70,6 +70,36 @@ def split(name):
     return instance, variable
 
 
+def unit_of(var):
+    """The variable's unit, its own or its declared type's; None if it declares none."""
+    return var.unit or (var.declaredType.unit if var.declaredType is not None else None) or None
+
+
+def parse_connection(connection):
+    """(source, dest, (factor, offset) or None) of ["a.y", "b.u"] or {"from", "to", "factor", "offset"}."""
+    if isinstance(connection, dict):
+        extra = set(connection) - {"from", "to", "factor", "offset"}
+        if extra or not {"from", "to"} <= set(connection):
+            raise CosimError(f"a connection object has keys from, to and optionally factor, offset "
+                             f"(got {sorted(connection)})")
+        scaling = None
+        if "factor" in connection or "offset" in connection:
+            factor, offset = connection.get("factor", 1.0), connection.get("offset", 0.0)
+            for label, value in (("factor", factor), ("offset", offset)):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                    raise CosimError(f"connection {connection['from']} -> {connection['to']}: {label} must be a "
+                                     f"finite number (got {value!r})")
+            scaling = (float(factor), float(offset))
+        source, dest = connection["from"], connection["to"]
+    elif isinstance(connection, (list, tuple)) and len(connection) == 2:
+        (source, dest), scaling = connection, None
+    else:
+        raise CosimError(f"a connection is [\"a.output\", \"b.input\"] or an object (got {connection!r})")
+    if not (isinstance(source, str) and isinstance(dest, str)):
+        raise CosimError(f"a connection's ends must be INSTANCE.VARIABLE strings (got {source!r}, {dest!r})")
+    return source, dest, scaling
+
+
 def check_time_grid(step, start_time, stop_time):
     """Number of exchange steps; CosimError for a step <= 0, non-finite times or stop <= start."""
     for label, value in (("step", step), ("start time", start_time), ("stop time", stop_time)):
@@ -90,11 +120,20 @@ def check_time_grid(step, start_time, stop_time):
 class CoSimulation:
     """FMUs by instance name, connections 'a.y' -> 'b.u', signals into inputs and parameter values."""
 
-    def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False):
-        self.fmus = {name: FMU(path, name, verbose) for name, path in fmus.items()}
-        self.connections = []
+    def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False,
+                 names=None):
+        """fmus: {instance: .fmu path}; connections: [source, dest] pairs or {"from", "to", "factor",
+        "offset"} (dest = factor * source + offset, for differing units); names: {instance: {system name:
+        the FMU's name}} for FMUs whose variables are named otherwise."""
+        names = names or {}
+        unknown = set(names) - set(fmus)
+        if unknown:
+            raise CosimError(f"name map for unknown instance(s) {', '.join(sorted(unknown))}")
+        self.fmus = {name: FMU(path, name, verbose, names.get(name)) for name, path in fmus.items()}
+        self.connections, self.scaling = [], {}
         driven = {}
-        for source, dest in connections:
+        for connection in connections:
+            source, dest, scaling = parse_connection(connection)
             src, dst = self._var(source, ("output",)), self._var(dest, ("input",))
             if src.type != dst.type:
                 raise CosimError(f"cannot connect {source} ({src.type}) to {dest} ({dst.type})")
@@ -102,8 +141,14 @@ class CoSimulation:
                 raise CosimError(f"{source} -> {dest}: this master connects Real variables only")
             if dest in driven:
                 raise CosimError(f"{dest} is driven twice ({driven[dest]} and {source})")
+            units = unit_of(src), unit_of(dst)
+            if scaling is None and None not in units and units[0] != units[1]:
+                raise CosimError(f"{source} [{units[0]}] -> {dest} [{units[1]}]: the units differ; give the "
+                                 f"connection a factor (and offset): dest = factor * source + offset")
             driven[dest] = source
             self.connections.append((source, dest))
+            if scaling is not None:
+                self.scaling[dest] = scaling
         self.signals = {}
         for dest, spec in (signals or {}).items():
             if self._var(dest, ("input",)).type != "Real":
@@ -186,9 +231,9 @@ class CoSimulation:
                 fmu.set(list(own), list(own.values()), time=t0)
                 fmu.call("enterInitializationMode", time=t0)
                 driven = [x for x in ins if f"{inst}.{x}" in self.signals or f"{inst}.{x}" in source_of]
-                # a column index for a connected input, the signal function for the others
-                sources = [index[source_of[f"{inst}.{x}"]] if f"{inst}.{x}" in source_of
-                           else self.signals[f"{inst}.{x}"] for x in driven]
+                # a column index for a connected input, a function of t for a signal or a scaled connection
+                sources = [self._source(f"{inst}.{x}", index[source_of[f"{inst}.{x}"]], values)
+                           if f"{inst}.{x}" in source_of else self.signals[f"{inst}.{x}"] for x in driven]
                 fmu.set(driven, [values[i] if isinstance(i, int) else i(t0) for i in sources], time=t0)
                 fmu.call("exitInitializationMode", time=t0)
                 free_inputs = [x for x in ins if x not in driven]
@@ -230,6 +275,12 @@ class CoSimulation:
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
         return self._results(times, rows, columns, True, "")
+
+    def _source(self, dest, column, values):
+        if dest not in self.scaling:
+            return column
+        factor, offset = self.scaling[dest]
+        return lambda t: factor * values[column] + offset
 
     def _results(self, times, rows, columns, complete, error):
         return Results(times, {c: rows[:, i].copy() for i, c in enumerate(columns)}, complete, error,

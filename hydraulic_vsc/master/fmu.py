@@ -84,9 +84,13 @@ def _callbacks():
 
 
 class FMU:
-    """A loaded, not yet instantiated FMU. `path` is the .fmu file; `instance` the instance name."""
+    """A loaded, not yet instantiated FMU. `path` is the .fmu file; `instance` the instance name.
 
-    def __init__(self, path, instance, verbose=False):
+    `names` maps the names the system uses to the FMU's own ({"F": "force"}): everything outside this
+    class sees only the system's names, so an FMU from another tool takes a slot without renaming.
+    """
+
+    def __init__(self, path, instance, verbose=False, names=None):
         from fmpy import read_model_description  # fmpy is imported only when an FMU is opened
 
         self.path, self.instance, self.verbose = Path(path), instance, verbose
@@ -101,7 +105,20 @@ class FMU:
         if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
             raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 co-simulation FMU "
                              f"(fmiVersion {self.md.fmiVersion})")
-        self.variables = {v.name: v for v in self.md.modelVariables}
+        own = {v.name for v in self.md.modelVariables}
+        names = dict(names or {})
+        if len(set(names.values())) < len(names):
+            raise CosimError(f"{instance}: the name map gives two names to one variable ({names})")
+        for system_name, fmu_name in names.items():
+            if fmu_name not in own:
+                raise CosimError(f"{instance} ({self.path.name}) has no variable '{fmu_name}' "
+                                 f"(name map {system_name} -> {fmu_name})")
+            if system_name in own and system_name not in names.values():
+                raise CosimError(f"{instance}: name map {system_name} -> {fmu_name} hides the FMU's own "
+                                 f"'{system_name}'")
+        system = {fmu_name: system_name for system_name, fmu_name in names.items()}
+        self._system_name = lambda name: system.get(name, name)
+        self.variables = {self._system_name(v.name): v for v in self.md.modelVariables}
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance
@@ -117,7 +134,7 @@ class FMU:
         return var
 
     def names(self, causality):
-        return [v.name for v in self.md.modelVariables if v.causality == causality]
+        return [self._system_name(v.name) for v in self.md.modelVariables if v.causality == causality]
 
     def feedthrough(self):
         """{output name: set of input names it depends on directly}, from ModelStructure.
@@ -128,7 +145,8 @@ class FMU:
         deps = {}
         for unknown in self.md.outputs:
             d = unknown.dependencies
-            deps[unknown.variable.name] = inputs if d is None else {v.name for v in d} & inputs
+            deps[self._system_name(unknown.variable.name)] = \
+                inputs if d is None else {self._system_name(v.name) for v in d} & inputs
         for name in self.names("output"):
             deps.setdefault(name, inputs)
         return deps

@@ -13,6 +13,10 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
 
 _TYPES = {float: Real, int: Integer, bool: Boolean}
+# The units the project's FMUs use, as exponents of SI base units (FMI 2.0 BaseUnit).
+BASE_UNITS = {"N": dict(kg=1, m=1, s=-2), "Pa": dict(kg=1, m=-1, s=-2), "m": dict(m=1), "m/s": dict(m=1, s=-1),
+              "s": dict(s=1), "kg": dict(kg=1), "m2": dict(m=2), "m3": dict(m=3), "kg/m3": dict(kg=1, m=-3),
+              "N/m": dict(kg=1, s=-2), "N.s/m": dict(kg=1, s=-1)}
 
 # The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
 _CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
@@ -106,7 +110,10 @@ class DescribedSlave(Fmi2Slave):
         if units:
             unit_defs = root.makeelement("UnitDefinitions", {})
             for u in units:
-                unit_defs.append(root.makeelement("Unit", {"name": u}))
+                unit = root.makeelement("Unit", {"name": u})
+                if u in BASE_UNITS:   # SI exponents, so a master can convert to another tool's units
+                    unit.append(root.makeelement("BaseUnit", {k: str(v) for k, v in BASE_UNITS[u].items()}))
+                unit_defs.append(unit)
             root.insert(list(root).index(root.find("CoSimulation")) + 1, unit_defs)
         structure = root.find("ModelStructure")
         for child in list(structure):

@@ -41,19 +41,46 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
 
 
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
-        verbose=False) -> Results:
+        verbose=False, names=None, scale=None) -> Results:
     """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
 
-    set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"}.
+    set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"};
+    names: {"instance": {"system name": "the FMU's name"}} added to the scenario's name maps;
+    scale: {"instance.input": factor or (factor, offset)} for the connection into that input.
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
-    system = CoSimulation(resolve_fmus(sc, swap, build_dir), sc.connections, sc.signals, parameters,
-                          folder=sc.folder, verbose=verbose, names=sc.names)
+    system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
+                          parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names))
     return system.run(step if step is not None else sc.step,
                       stop_time if stop_time is not None else sc.stop_time,
                       sc.start_time, coupling or sc.coupling)
+
+
+def scaled(connections, scale):
+    """The connections with {"instance.input": factor or (factor, offset)} applied to those into the inputs."""
+    scale = dict(scale or {})
+    out = []
+    for c in connections:
+        dest = c["to"] if isinstance(c, dict) else c[1]
+        if dest in scale:
+            factor, offset = scale.pop(dest) if isinstance(scale[dest], (tuple, list)) else (scale.pop(dest), 0.0)
+            source = c["from"] if isinstance(c, dict) else c[0]
+            c = {"from": source, "to": dest, "factor": factor, "offset": offset}
+        out.append(c)
+    if scale:
+        raise CosimError(f"no connection into {', '.join(sorted(scale))} to scale")
+    return out
+
+
+def merge_names(*maps):
+    """Name maps {instance: {system name: FMU name}} merged, later ones winning per name."""
+    merged = {}
+    for m in maps:
+        for instance, names in (m or {}).items():
+            merged.setdefault(instance, {}).update(names)
+    return merged
 
 
 def write_csv(results: Results, path):

@@ -60,11 +60,39 @@ def _system_options(p):
     p.add_argument("--controller", help="an FMI 2.0 co-simulation FMU to use as the controller")
     p.add_argument("--set", action="append", default=[], type=_assignment, metavar="INSTANCE.NAME=VALUE",
                    help="set a parameter of an FMU by its FMI name, e.g. plant.beta=7e8 (repeatable)")
+    p.add_argument("--map", action="append", default=[], type=_assignment, metavar="INSTANCE.NAME=FMU_NAME",
+                   help="the swapped-in FMU calls NAME FMU_NAME, e.g. plant.F=force (repeatable)")
+    p.add_argument("--scale", action="append", default=[], type=_assignment, metavar="INSTANCE.INPUT=FACTOR[,OFFSET]",
+                   help="scale the connection into INPUT: input = FACTOR * source + OFFSET, e.g. "
+                        "controller.F=1000 for a plant in kN (repeatable)")
     p.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+
+
+def _scale(args):
+    scale = {}
+    for name, text in args.scale:
+        parts = text.split(",")
+        try:
+            if len(parts) > 2:
+                raise ValueError
+            scale[name] = (float(parts[0]), float(parts[1]) if len(parts) == 2 else 0.0)
+        except ValueError:
+            raise CosimError(f"--scale {name}={text}: expected FACTOR or FACTOR,OFFSET") from None
+    return scale
 
 
 def _swap(args):
     return {k: v for k, v in (("plant", args.plant), ("controller", args.controller)) if v}
+
+
+def _names(args):
+    names = {}
+    for name, fmu_name in args.map:
+        instance, sep, variable = name.partition(".")
+        if not sep or not variable:
+            raise CosimError(f"--map {name}={fmu_name}: expected INSTANCE.NAME=FMU_NAME")
+        names.setdefault(instance, {})[variable] = fmu_name
+    return names
 
 
 def parser():
@@ -118,9 +146,9 @@ def cmd_build(args):
 def cmd_run(args):
     started = time.perf_counter()
     try:
-        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), step=args.step,
-                          stop_time=args.stop_time, coupling=args.coupling, build_dir=args.build_dir,
-                          verbose=args.verbose)
+        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), names=_names(args),
+                          scale=_scale(args), step=args.step, stop_time=args.stop_time, coupling=args.coupling,
+                          build_dir=args.build_dir, verbose=args.verbose)
     except RunFailed as e:
         if len(e.results.time):
             api.write_csv(e.results, args.out)
@@ -168,6 +196,7 @@ def _progress(done, total, row):
 
 def cmd_sweep(args):
     rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
+                            names=_names(args), scale=_scale(args),
                             out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
                             progress=_progress)
     failed = [r for r in rows if r["status"] != "ok"]

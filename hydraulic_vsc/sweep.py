@@ -3,12 +3,14 @@
 The grid is the product of the scenario's "sweep" axes (or its list of points) and the axes given here,
 which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run
 options "step", "stop_time", "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a
-run: its settings, status, metrics, error) to table.csv. A run that fails is recorded as failed with its error, and the others go on.
+run: its settings, status, metrics, error) to table.csv. A run that fails is recorded as failed with its
+error, and the others go on.
 
 Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
 and the GIL would serialise threads anyway.
 """
 import csv
+import dataclasses
 import itertools
 import multiprocessing
 import os
@@ -93,7 +95,7 @@ def _run_point(task):
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
-        window=1.0, progress=None):
+        window=1.0, progress=None, names=None, scale=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
@@ -101,6 +103,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
     points = grid(sc, vary)
     fmus = api.resolve_fmus(sc, swap, build_dir)
+    sc = dataclasses.replace(sc, names=api.merge_names(sc.names, names),
+                             connections=api.scaled(sc.connections, scale))
     parameters = {**sc.parameters, **(set or {})}
     for point in points:   # bad names and values fail here, in one line, before any run starts
         settings, _ = split_point(point)

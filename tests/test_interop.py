@@ -43,7 +43,8 @@ def test_the_c_plant_takes_the_plants_place(c_plant, tmp_path, fmu_dir):
     F = 1000.0 * theirs["plant.F"]
     assert np.array_equal(theirs["controller.F"], F)
     a = metrics.of_results(ours)
-    b = metrics.compute(theirs.time, F, theirs["controller.F_d"], theirs["controller.u"])
+    b = metrics.of_results(theirs)   # reads controller.F, in N, since plant.F is in kN
+    assert theirs.units["plant.F"] == "kN" and metrics.force_column(theirs) == "controller.F"
     reached = theirs.time < 0.5 + a["reaching_time_s"]
     assert np.max(np.abs(F - ours["plant.F"])[reached]) < 1.0
     assert b["reaching_time_s"] == pytest.approx(a["reaching_time_s"], abs=1e-3)

@@ -118,11 +118,23 @@ def compute(t, F, F_d, u, window=1.0):
 
 # The project's FMUs' names for the signals the metrics read.
 SIGNALS = {"F": "plant.F", "F_d": "controller.F_d", "u": "controller.u"}
+FORCES = ("plant.F", "controller.F")   # the force as the plant gives it, or as the controller receives it
+
+
+def force_column(results):
+    """The first of FORCES recorded in N (or without a declared unit): a swapped-in plant may give kN."""
+    for name in FORCES:
+        if name in results.columns and results.units.get(name) in (None, "N"):
+            return name
+    raise CosimError(f"metrics need the force in N: none of {', '.join(FORCES)} is recorded in N")
 
 
 def of_results(results, window=1.0, signals=None):
-    """compute() on a run's Results, reading the columns named in `signals` (default SIGNALS)."""
+    """compute() on a run's Results, reading the columns named in `signals` (default SIGNALS, with the
+    force from force_column)."""
     names = {**SIGNALS, **(signals or {})}
+    if "F" not in (signals or {}):
+        names["F"] = force_column(results)
     missing = [names[k] for k in ("F", "F_d", "u") if names[k] not in results.columns]
     if missing:
         raise CosimError(f"metrics need the recorded signal(s) {', '.join(missing)}")

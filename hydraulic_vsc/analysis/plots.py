@@ -3,7 +3,7 @@ control components u_c, u_n, u of one run (Figs. 3, 5, 7). matplotlib is importe
 from pathlib import Path
 
 from ..files import atomic_open
-from .metrics import SIGNALS, step_index
+from .metrics import SIGNALS, force_column, step_index
 
 STYLES = ("-", "--", "-.", ":")     # the paper's solid, dashed, dash-dotted lines
 LEAD = 0.5                          # s of the run shown before the reference step
@@ -38,8 +38,9 @@ def responses(runs, path, title=""):
     for i, (label, res) in enumerate(runs):
         k = _window(res)
         style = STYLES[i % len(STYLES)]
-        ax_f.plot(res.time[k:], res[SIGNALS["F"]][k:], style, label=label, lw=1.2)
-        sigma = res[SIGNALS["F"]] - res[SIGNALS["F_d"]]
+        F = res[force_column(res)]
+        ax_f.plot(res.time[k:], F[k:], style, label=label, lw=1.2)
+        sigma = F - res[SIGNALS["F_d"]]
         ax_s.plot(res.time[k:], sigma[k:], style, label=label, lw=1.2)
         if i == 0:
             ax_f.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
@@ -63,7 +64,7 @@ def components(results, path, title=""):
     fig, axes = plt.subplots(1 + len(present), 1, sharex=True, figsize=(7.5, 2.0 + 1.6 * len(present)))
     k = _window(results)
     t = results.time[k:]
-    axes[0].plot(t, results[SIGNALS["F"]][k:], lw=1.2, label="F")
+    axes[0].plot(t, results[force_column(results)][k:], lw=1.2, label="F")
     axes[0].plot(t, results[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
     axes[0].set_ylabel("F [N]")
     axes[0].legend(fontsize=8)

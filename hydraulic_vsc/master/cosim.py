@@ -54,6 +54,7 @@ class Results:
     complete: bool = True
     error: str = ""
     log: dict = field(default_factory=dict)   # instance -> [(status, message), ...]
+    units: dict = field(default_factory=dict)  # "instance.variable" -> its declared unit, or None
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]
@@ -143,8 +144,11 @@ class CoSimulation:
                 raise CosimError(f"{dest} is driven twice ({driven[dest]} and {source})")
             units = unit_of(src), unit_of(dst)
             if scaling is None and None not in units and units[0] != units[1]:
+                hint = self._conversion(source, dest, *units)
                 raise CosimError(f"{source} [{units[0]}] -> {dest} [{units[1]}]: the units differ; give the "
-                                 f"connection a factor (and offset): dest = factor * source + offset")
+                                 f"connection a factor (and offset): dest = factor * source + offset" +
+                                 (f" (their unit definitions say factor {hint[0]:g}, offset {hint[1]:g})"
+                                  if hint else ""))
             driven[dest] = source
             self.connections.append((source, dest))
             if scaling is not None:
@@ -169,6 +173,15 @@ class CoSimulation:
                 self.parameters[name] = parse_value(value, var)
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
+
+    def _conversion(self, source, dest, unit_a, unit_b):
+        """(factor, offset) from unit_a to unit_b by the FMUs' BaseUnit definitions, or None."""
+        a = self.fmus[split(source)[0]].base_units.get(unit_a)
+        b = self.fmus[split(dest)[0]].base_units.get(unit_b)
+        dims = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+        if a is None or b is None or any(getattr(a, d) != getattr(b, d) for d in dims):
+            return None
+        return a.factor / b.factor, (a.offset - b.offset) / b.factor
 
     def _var(self, name, causality):
         instance, variable = split(name)
@@ -284,4 +297,5 @@ class CoSimulation:
 
     def _results(self, times, rows, columns, complete, error):
         return Results(times, {c: rows[:, i].copy() for i, c in enumerate(columns)}, complete, error,
-                       {name: list(fmu.log) for name, fmu in self.fmus.items()})
+                       {name: list(fmu.log) for name, fmu in self.fmus.items()},
+                       {c: unit_of(self._var(c, None)) for c in columns})

@@ -119,6 +119,7 @@ class FMU:
         system = {fmu_name: system_name for system_name, fmu_name in names.items()}
         self._system_name = lambda name: system.get(name, name)
         self.variables = {self._system_name(v.name): v for v in self.md.modelVariables}
+        self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance

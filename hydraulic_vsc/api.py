@@ -6,6 +6,7 @@
     res["plant.F"], res["time"]                     # numpy arrays
 """
 import csv
+import dataclasses
 import os
 from pathlib import Path
 
@@ -16,7 +17,7 @@ from .files import atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "run", "resolve_fmus", "write_csv", "read_csv", "CosimError", "RunFailed", "Results",
+__all__ = ["load_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed", "Results",
            "Scenario"]
 
 
@@ -56,6 +57,15 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     return system.run(step if step is not None else sc.step,
                       stop_time if stop_time is not None else sc.stop_time,
                       sc.start_time, coupling or sc.coupling)
+
+
+def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):
+    """Write a scenario, with its FMUs, as an SSP 1.0 archive (see hydraulic_vsc.ssp); return its path."""
+    from . import ssp
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = dataclasses.replace(sc, connections=scaled(sc.connections, scale), names=merge_names(sc.names, names))
+    source = builder.ensure_built(build_dir, ["SignalSource"])["SignalSource"][0]
+    return ssp.export(sc, resolve_fmus(sc, swap, build_dir), source, out, parameters=set)
 
 
 def scaled(connections, scale):

@@ -1,4 +1,5 @@
-"""Build the project's two FMUs with pythonfmu.
+"""Build the project's FMUs with pythonfmu: the plant, the controller, and a signal source for systems
+exported to other masters (SSP).
 
 Each FMU bundles its wrapper script, the wrapper helpers (hvsc_fmi, hvsc_spec) and its model package
 under a private name (plant -> hvsc_plant, controller -> hvsc_controller): FMUs share sys.modules
@@ -14,10 +15,11 @@ from pathlib import Path
 
 from .master import CosimError
 
-# model identifier -> the package it wraps (its name in the source tree, its name inside the FMU)
+# model identifier -> the package it wraps (its name in the source tree, its name inside the FMU), if any
 FMUS = {
     "HydraulicActuator": ("plant", "hvsc_plant"),
     "VSCForceController": ("controller", "hvsc_controller"),
+    "SignalSource": (None, None),
 }
 
 
@@ -31,7 +33,7 @@ def sources(model):
     fmu_src = _package_dir("hydraulic_vsc.fmu_src")
     package, _ = FMUS[model]
     files = [fmu_src / f"{model}.py", fmu_src / "hvsc_fmi.py"]
-    for folder in (_package_dir(package), _package_dir("hvsc_spec")):
+    for folder in ([_package_dir(package)] if package else []) + [_package_dir("hvsc_spec")]:
         files += sorted(folder.glob("*.py"))
     return files
 
@@ -59,9 +61,11 @@ def build(model, out_dir="build"):
         shutil.copy2(script, stage)
         shutil.copy2(helper, stage)
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-        shutil.copytree(_package_dir(package), stage / private, ignore=ignore)
+        extra = [str(stage / "hvsc_fmi.py"), str(stage / "hvsc_spec")]
         shutil.copytree(_package_dir("hvsc_spec"), stage / "hvsc_spec", ignore=ignore)
-        extra = [str(stage / "hvsc_fmi.py"), str(stage / private), str(stage / "hvsc_spec")]
+        if package:
+            shutil.copytree(_package_dir(package), stage / private, ignore=ignore)
+            extra.append(str(stage / private))
         made = Path(tmp) / "out"
         cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / script.name), "-d", str(made), *extra]
         done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp)

@@ -130,6 +130,10 @@ def parser():
     rp.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     rp.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
 
+    x = sub.add_parser("export-ssp", help="write a scenario and its FMUs as an SSP 1.0 archive")
+    _system_options(x)
+    x.add_argument("--out", default="system.ssp", help="the archive (default: system.ssp)")
+
     i = sub.add_parser("info", help="print an FMU's interface")
     i.add_argument("fmu", help="path to an .fmu file")
 
@@ -225,6 +229,12 @@ def cmd_plot(args):
     print(f"wrote {path}")
 
 
+def cmd_export_ssp(args):
+    path = api.export_ssp(args.scenario, args.out, set=dict(args.set), swap=_swap(args), names=_names(args),
+                          scale=_scale(args), build_dir=args.build_dir)
+    print(f"wrote {path}")
+
+
 def cmd_report(args):
     from .analysis import report   # here, not at the top: it pulls in scipy.optimize, which no other command needs
     path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress)
@@ -254,7 +264,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
-         "info": cmd_info}[args.command](args)
+         "export-ssp": cmd_export_ssp, "info": cmd_info}[args.command](args)
     except RunFailed as e:
         print(f"hydraulic-vsc: run failed: {e}", file=sys.stderr)
         return 1

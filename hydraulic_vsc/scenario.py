@@ -42,7 +42,11 @@ def shipped():
 
 
 def load(name_or_path=None):
-    """A scenario from a JSON file, or a shipped one by name (default: the paper's baseline step test)."""
+    """A scenario from a JSON file or an SSP archive (.ssp), or a shipped one by name (default: the paper's
+    baseline step test)."""
+    if str(name_or_path or "").lower().endswith(".ssp"):
+        from . import ssp   # ssp builds Scenarios: imported here to keep the modules' order one-way
+        return ssp.load(name_or_path)
     return _parse(*_read(name_or_path or BASELINE, Path(".")))
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc.master import CoSimulation, CosimError, RunFailed
-from hydraulic_vsc.master.signals import make_signal
+from hvsc_spec.signals import make_signal
 
 HERE = Path(__file__).parent
 HELPER = HERE.parent / "fmu_src" / "hvsc_fmi.py"

@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import CosimError
 from .fmu import FMU, parse_value
-from .signals import make_signal
+from hvsc_spec.signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 

@@ -1,4 +1,5 @@
-"""Signal sources that the master samples at every exchange point and sets into FMU inputs.
+"""Signal sources: the master samples them at every exchange point and sets them into FMU inputs, and the
+SignalSource FMU carries one into systems for other masters (SSP).
 
 A signal is given as data, e.g. {"type": "step", "time": 5, "initial": 0, "final": 1000}:
     constant  value
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+KINDS = ("constant", "step", "ramp", "sine", "table")
 _KEYS = {
     "constant": {"value": None},
     "step": {"time": None, "initial": 0.0, "final": None},

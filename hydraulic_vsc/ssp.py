@@ -1,0 +1,198 @@
+"""SSP 1.0 archives (System Structure and Parameterization): export a scenario, and read one back.
+
+An exported archive holds SystemStructure.ssd and the FMUs under resources/. Components are named after the
+scenario's instances (plant, controller); connectors, connections (with ssc:LinearTransformation for scaled
+ones), parameter values (inline ssv:ParameterSet) and the start and stop time are standard SSP, which
+libcosim and fmpy read. SSP 1.0 has no signal sources, and libcosim takes no connection from a system
+connector, so each signal becomes a component of its own: a SignalSource FMU named source_INSTANCE_INPUT whose
+output y drives the input (constant, step, ramp or sine; a table cannot be exported). Its y at t_k is the
+signal at t_k, so every master sees the inputs our master's signals give. The exchange step, coupling and
+name maps travel in an annotation of type ANNOTATION, which `hydraulic-vsc run system.ssp` reads and
+other masters ignore. SSD names are the FMUs' own variable names.
+"""
+import atexit
+import json
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from .files import atomic_open
+from .master import FMU, CosimError, parse_value
+from .master.cosim import parse_connection, split, unit_of
+from .scenario import Scenario
+
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+ANNOTATION = "org.hydraulic-vsc.scenario"
+HVSC = "urn:hydraulic-vsc:scenario"
+for _prefix, _uri in {**NS, "hvsc": HVSC}.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(tag):
+    prefix, name = tag.split(":")
+    return f"{{{NS.get(prefix, HVSC)}}}{name}"
+
+
+def source_name(dest):
+    """The SignalSource component that drives input 'instance.name'. It must not start with an instance's
+    name: fmpy's SSP runner gives a component every parameter whose name starts with the component's."""
+    return "source_" + dest.replace(".", "_")
+
+
+def source_parameters(spec, dest):
+    """{parameter: value} of a SignalSource FMU for a scenario signal spec."""
+    codes = {"constant": 1, "step": 2, "ramp": 3, "sine": 4}
+    if not isinstance(spec, dict) or spec.get("type") not in codes:
+        raise CosimError(f"signal {dest}: a {spec.get('type') if isinstance(spec, dict) else spec!r} signal "
+                         f"cannot be exported to SSP (constant, step, ramp and sine can)")
+    return {"type": codes[spec["type"]], **{k: v for k, v in spec.items() if k != "type"}}
+
+
+def _typed(parent, var, value=None):
+    """<ssc:Real unit=.../> (or ssv:Real value=... with `value`) for a model variable."""
+    kind = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}.get(var.type, "String")
+    prefix = "ssv" if value is not None else "ssc"
+    el = ET.SubElement(parent, _q(f"{prefix}:{kind}"))
+    if value is not None:
+        el.set("value", str(value).lower() if isinstance(value, bool) else repr(value))
+    if kind == "Real" and unit_of(var):
+        el.set("unit", unit_of(var))
+    return el
+
+
+def export(scenario, fmus, source, out, parameters=None):
+    """Write scenario (with its FMUs {instance: path}, and `source` the SignalSource FMU) as an SSP 1.0
+    archive at `out`; return the path."""
+    parameters = {**scenario.parameters, **(parameters or {})}
+    names = scenario.names
+    fmus = dict(fmus)
+    connections = list(scenario.connections)
+    for dest, spec in scenario.signals.items():
+        component = source_name(dest)
+        if component in fmus:
+            raise CosimError(f"cannot export the signal into {dest}: an instance is already named {component}")
+        fmus[component] = source
+        parameters.update({f"{component}.{k}": v for k, v in source_parameters(spec, dest).items()})
+        connections.append([f"{component}.y", dest])
+    loaded = {inst: FMU(path, inst, names=names.get(inst)) for inst, path in fmus.items()}
+    own = {inst: {system: var.name for system, var in fmu.variables.items()} for inst, fmu in loaded.items()}
+
+    root = ET.Element(_q("ssd:SystemStructureDescription"), {"version": "1.0", "name": "hydraulic-vsc",
+                                                             "generationTool": "hydraulic-vsc"})
+    system = ET.SubElement(root, _q("ssd:System"), {"name": "system", "description": scenario.description})
+    elements = ET.SubElement(system, _q("ssd:Elements"))
+    sources = {}
+    for inst, fmu in loaded.items():
+        source = f"resources/{Path(fmus[inst]).name}"
+        if source in sources.values() and sources.get(inst) != source:
+            source = f"resources/{inst}_{Path(fmus[inst]).name}"
+        sources[inst] = source
+        comp = ET.SubElement(elements, _q("ssd:Component"), {"name": inst, "source": source,
+                                                             "type": "application/x-fmu-sharedlibrary"})
+        connectors = ET.SubElement(comp, _q("ssd:Connectors"))
+        for causality in ("input", "output", "parameter"):
+            for name in fmu.names(causality):
+                var = fmu.variables[name]
+                _typed(ET.SubElement(connectors, _q("ssd:Connector"), {"name": var.name, "kind": causality}), var)
+        mine = {split(k)[1]: v for k, v in parameters.items() if split(k)[0] == inst}
+        if mine:
+            values = ET.SubElement(ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")),
+                                                 _q("ssd:ParameterBinding")), _q("ssd:ParameterValues"))
+            pset = ET.SubElement(values, _q("ssv:ParameterSet"), {"version": "1.0", "name": "parameters"})
+            plist = ET.SubElement(pset, _q("ssv:Parameters"))
+            for name, value in mine.items():
+                var = fmu.variable(name, ("parameter", "input"))
+                try:
+                    typed = parse_value(value, var)
+                except ValueError as e:
+                    raise CosimError(f"{inst}.{e}") from None
+                _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": var.name}), var, typed)
+    connection_list = ET.SubElement(system, _q("ssd:Connections"))
+    for connection in connections:
+        start, dest, scaling = parse_connection(connection)
+        (a, y), (b, x) = split(start), split(dest)
+        con = ET.SubElement(connection_list, _q("ssd:Connection"), {
+            "startElement": a, "startConnector": own[a][y], "endElement": b, "endConnector": own[b][x]})
+        if scaling:
+            ET.SubElement(con, _q("ssc:LinearTransformation"), {"factor": repr(scaling[0]),
+                                                                "offset": repr(scaling[1])})
+    annotations = ET.SubElement(system, _q("ssd:Annotations"))
+    note = ET.SubElement(ET.SubElement(annotations, _q("ssc:Annotation"), {"type": ANNOTATION}), _q("hvsc:Scenario"))
+    note.text = json.dumps({"step": scenario.step, "coupling": scenario.coupling, "names": names})
+    ET.SubElement(root, _q("ssd:DefaultExperiment"), {"startTime": repr(float(scenario.start_time)),
+                                                      "stopTime": repr(float(scenario.stop_time))})
+    with atomic_open(out, "wb") as f:
+        with zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", ET.tostring(root, xml_declaration=True, encoding="UTF-8"))
+            for inst, source in sources.items():
+                z.write(fmus[inst], source)
+    return Path(out)
+
+
+def _extract(path):
+    """Unzip an archive into a fresh folder, refusing members that would land outside it."""
+    try:
+        archive = zipfile.ZipFile(path)
+    except (OSError, zipfile.BadZipFile) as e:
+        raise CosimError(f"{path} is not a readable SSP archive ({e})") from None
+    folder = Path(tempfile.mkdtemp(prefix="hvsc_ssp_"))
+    atexit.register(shutil.rmtree, folder, True)
+    with archive:
+        for member in archive.namelist():
+            p = PurePosixPath(member)
+            if p.is_absolute() or ".." in p.parts or "\\" in member or ":" in member:
+                raise CosimError(f"{path}: refusing member {member!r}, which points outside the archive")
+        archive.extractall(folder)
+    return folder
+
+
+def load(path):
+    """A Scenario from an SSP archive (SystemStructure.ssd and resources/)."""
+    folder = _extract(path)
+    try:
+        root = ET.parse(folder / "SystemStructure.ssd").getroot()
+    except (OSError, ET.ParseError) as e:
+        raise CosimError(f"{path}: no readable SystemStructure.ssd ({e})") from None
+    system = root.find("ssd:System", NS)
+    if system is None:
+        raise CosimError(f"{path}: SystemStructure.ssd has no ssd:System")
+    note = system.find(f"ssd:Annotations/ssc:Annotation[@type='{ANNOTATION}']/hvsc:Scenario", {**NS, "hvsc": HVSC})
+    extra = json.loads(note.text) if note is not None and note.text else {}
+    names = extra.get("names", {})
+    system_name = {inst: {fmu: mine for mine, fmu in m.items()} for inst, m in names.items()}
+    fmus, parameters = {}, {}
+    for comp in system.findall("ssd:Elements/ssd:Component", NS):
+        inst, source = comp.get("name"), comp.get("source", "")
+        target = (folder / source).resolve()
+        if not source or folder.resolve() not in target.parents:
+            raise CosimError(f"{path}: component {inst} has source {source!r} outside the archive")
+        fmus[inst] = str(target)
+        for p in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/"
+                              "ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
+            typed = next(iter(p), None)
+            if typed is not None and typed.get("value") is not None:
+                value = typed.get("value")
+                name = system_name.get(inst, {}).get(p.get("name"), p.get("name"))
+                parameters[f"{inst}.{name}"] = value
+    connections = []
+    for c in system.findall("ssd:Connections/ssd:Connection", NS):
+        if c.get("startElement") is None or c.get("endElement") is None:
+            raise CosimError(f"{path}: connections to the system's own connectors are not supported "
+                             f"({c.get('startConnector')} -> {c.get('endConnector')})")
+        ends = [f"{c.get(e)}.{system_name.get(c.get(e), {}).get(c.get(k), c.get(k))}"
+                for e, k in (("startElement", "startConnector"), ("endElement", "endConnector"))]
+        t = c.find("ssc:LinearTransformation", NS)
+        connections.append(ends if t is None else {"from": ends[0], "to": ends[1],
+                                                   "factor": float(t.get("factor", 1.0)),
+                                                   "offset": float(t.get("offset", 0.0))})
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    times = {k: float(experiment.get(k)) for k in ("startTime", "stopTime")
+             if experiment is not None and experiment.get(k) is not None}
+    return Scenario(fmus=fmus, connections=connections, parameters=parameters,
+                    step=extra.get("step", 0.003), start_time=times.get("startTime", 0.0),
+                    stop_time=times.get("stopTime", 10.0), coupling=extra.get("coupling", "gauss-seidel"),
+                    names=names, description=system.get("description", ""), folder=folder)

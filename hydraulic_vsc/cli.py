@@ -134,6 +134,10 @@ def parser():
     _system_options(x)
     x.add_argument("--out", default="system.ssp", help="the archive (default: system.ssp)")
 
+    v = sub.add_parser("validate", help="check an FMU or an SSP archive: fmpy, fmu-manipulation-toolbox, the "
+                                        "project's interface check (exit status 1 if any problem)")
+    v.add_argument("path", help="an .fmu or .ssp file")
+
     i = sub.add_parser("info", help="print an FMU's interface")
     i.add_argument("fmu", help="path to an .fmu file")
 
@@ -235,6 +239,15 @@ def cmd_export_ssp(args):
     print(f"wrote {path}")
 
 
+def cmd_validate(args):
+    from . import validate
+    text, problems = validate.render(validate.validate(args.path))
+    print(text)
+    print(f"{problems} problem(s)" if problems else "no problems")
+    if problems:
+        raise RunFailed(f"{args.path}: {problems} problem(s)", None)
+
+
 def cmd_report(args):
     from .analysis import report   # here, not at the top: it pulls in scipy.optimize, which no other command needs
     path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress)
@@ -264,7 +277,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
-         "export-ssp": cmd_export_ssp, "info": cmd_info}[args.command](args)
+         "export-ssp": cmd_export_ssp, "validate": cmd_validate, "info": cmd_info}[args.command](args)
     except RunFailed as e:
         print(f"hydraulic-vsc: run failed: {e}", file=sys.stderr)
         return 1

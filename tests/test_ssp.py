@@ -116,3 +116,28 @@ def test_a_table_signal_cannot_be_exported(tmp_path, fmu_dir):
     with pytest.raises(CosimError, match="a 'table' signal cannot be exported"):
         api.export_ssp(sc, tmp_path / "x.ssp", build_dir=fmu_dir)
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_validate_reports_each_fmu_and_the_system(archive, c_plant, tmp_path, fmu_dir):
+    from hydraulic_vsc import validate
+    text, problems = validate.render(validate.validate(archive))
+    assert problems == 0, text
+    assert "fits the plant slot" in text and "fits the controller slot" in text
+    assert text.count("fmpy validate: ok") == 3 and "gauss-seidel order" in text
+    # the C plant fits the plant slot only through a name map, and says which units need scaling
+    names = {"u": "valve_cmd", "F": "force", "v": "velocity", "p_i": "pressure_in", "p_o": "pressure_out"}
+    check = validate.interface_check(c_plant, "plant", names)
+    assert not check.problems and "F is in kN, the loop uses N: scale its connection" in check.notes
+    assert "does not fit the plant slot" in validate.interface_check(c_plant, "plant").problems[0]
+    # a system whose connection has mismatched units is a problem, with the exit status 1
+    broken = tmp_path / "broken.ssp"
+    with zipfile.ZipFile(archive) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "SystemStructure.ssd":
+                data = data.replace(b'startConnector="F" endElement="controller" endConnector="F"',
+                                    b'startConnector="x" endElement="controller" endConnector="F"')
+            dst.writestr(item, data)
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "validate", str(broken)], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 1 and "plant.x [m] -> controller.F [N]: the units differ" in done.stdout

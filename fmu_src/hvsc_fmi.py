@@ -1,22 +1,20 @@
 """What pythonfmu leaves out of a model description (units, ranges, dependencies, initial unknowns),
-and a guard against its error path.
+and its error path guarded (hvsc_guard).
 
 Bundled into both FMUs (a module name of its own, since FMUs share sys.modules in a process).
 The slaves declare their variables through `DescribedSlave.declare`, which registers the
 pythonfmu variable and remembers the attributes that `to_xml` adds.
 """
-import ctypes
-import functools
 from dataclasses import fields
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
 
+from hvsc_guard import guard
+from hvsc_spec import BASE_UNITS
+
 _TYPES = {float: Real, int: Integer, bool: Boolean}
-# The units the project's FMUs use, as exponents of SI base units (FMI 2.0 BaseUnit).
-BASE_UNITS = {"N": dict(kg=1, m=1, s=-2), "Pa": dict(kg=1, m=-1, s=-2), "m": dict(m=1), "m/s": dict(m=1, s=-1),
-              "s": dict(s=1), "kg": dict(kg=1), "m2": dict(m=2), "m3": dict(m=3), "kg/m3": dict(kg=1, m=-3),
-              "N/m": dict(kg=1, s=-2), "N.s/m": dict(kg=1, s=-1)}
+
 
 # The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
 _CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
@@ -24,34 +22,10 @@ _CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initializat
               "set_real", "set_integer", "set_boolean", "set_string")
 
 
-def _survive_fatal(method):
-    """Keep the slave valid after pythonfmu's Fatal path.
-
-    On an exception, pythonfmu's PySlaveInstance releases the slave, its class and its log queue in
-    its exception handler and again when the instance is freed (cleanPyObject runs twice and keeps
-    the pointers), leaving dangling objects that crash the host's garbage collector later (seen here
-    in a core dump: a VSCForceController instance with a freed attribute). One extra reference
-    each, taken once per exception, keeps them alive: a small leak per failed instance.
-    """
-    @functools.wraps(method)
-    def guarded(self, *args):
-        try:
-            return method(self, *args)
-        except BaseException as e:
-            if not getattr(e, "_hvsc_kept", False):  # nested guarded calls take the references once
-                for obj in (self, type(self), self.log_queue):
-                    ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
-                e._hvsc_kept = True
-            raise
-    return guarded
-
-
 class DescribedSlave(Fmi2Slave):
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        for name in _CALLBACKS:
-            if name in cls.__dict__:
-                setattr(cls, name, _survive_fatal(cls.__dict__[name]))
+        guard(cls, Fmi2Slave, [name for name in _CALLBACKS if name in cls.__dict__])
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -130,5 +104,4 @@ class DescribedSlave(Fmi2Slave):
         return root
 
 
-for _name in _CALLBACKS:  # the callbacks that DescribedSlave inherits from Fmi2Slave
-    setattr(DescribedSlave, _name, _survive_fatal(getattr(Fmi2Slave, _name)))
+guard(DescribedSlave, Fmi2Slave, _CALLBACKS)   # the callbacks it inherits from Fmi2Slave

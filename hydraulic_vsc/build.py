@@ -21,6 +21,8 @@ FMUS = {
     "VSCForceController": ("controller", "hvsc_controller"),
     "SignalSource": (None, None),
 }
+# FMI 3.0 builds (pythonfmu3, an optional dependency), from fmu_src/fmi3/, into OUT_DIR/fmi3/
+FMUS3 = {"HydraulicActuator3": ("plant", "hvsc_plant")}
 
 
 def _package_dir(name):
@@ -28,55 +30,66 @@ def _package_dir(name):
     return Path(next(iter(spec.submodule_search_locations)))
 
 
-def sources(model):
-    """The source files an FMU is built from (for the freshness check)."""
+def sources(model, fmi=2):
+    """The source files an FMU is built from (for the freshness check): script, helpers, packages."""
     fmu_src = _package_dir("hydraulic_vsc.fmu_src")
-    package, _ = FMUS[model]
-    files = [fmu_src / f"{model}.py", fmu_src / "hvsc_fmi.py"]
+    package, _ = (FMUS if fmi == 2 else FMUS3)[model]
+    files = [fmu_src / f"{model}.py" if fmi == 2 else fmu_src / "fmi3" / f"{model}.py", *_helpers(fmi)]
     for folder in ([_package_dir(package)] if package else []) + [_package_dir("hvsc_spec")]:
         files += sorted(folder.glob("*.py"))
     return files
 
 
-def fmu_path(model, out_dir="build"):
-    return Path(out_dir) / f"{model}.fmu"
+def _helpers(fmi):
+    """The wrapper modules bundled beside the script."""
+    fmu_src = _package_dir("hydraulic_vsc.fmu_src")
+    return [fmu_src / "hvsc_fmi.py", fmu_src / "hvsc_guard.py"] if fmi == 2 else [fmu_src / "hvsc_guard.py"]
 
 
-def is_fresh(model, out_dir="build"):
-    target = fmu_path(model, out_dir)
-    return target.is_file() and target.stat().st_mtime >= max(f.stat().st_mtime for f in sources(model))
+def fmu_path(model, out_dir="build", fmi=2):
+    return Path(out_dir) / (f"{model}.fmu" if fmi == 2 else f"fmi3/{model}.fmu")
 
 
-def build(model, out_dir="build"):
-    """Build one FMU into out_dir; the file appears under its final name only when complete."""
-    if model not in FMUS:
-        raise CosimError(f"unknown FMU '{model}' (the project builds {', '.join(FMUS)})")
-    package, private = FMUS[model]
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    script, helper, *_ = sources(model)
+def is_fresh(model, out_dir="build", fmi=2):
+    target = fmu_path(model, out_dir, fmi)
+    return target.is_file() and target.stat().st_mtime >= max(f.stat().st_mtime for f in sources(model, fmi))
+
+
+def build(model, out_dir="build", fmi=2):
+    """Build one FMU into out_dir (FMI 3.0: out_dir/fmi3); it appears under its final name only when complete."""
+    table = FMUS if fmi == 2 else FMUS3
+    if model not in table:
+        raise CosimError(f"unknown FMI {fmi} FMU '{model}' (the project builds {', '.join(table)})")
+    if fmi == 3 and importlib.util.find_spec("pythonfmu3") is None:
+        raise CosimError("FMI 3.0 FMUs need pythonfmu3: pip install pythonfmu3")
+    package, private = table[model]
+    target = fmu_path(model, out_dir, fmi)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    script, helpers = sources(model, fmi)[0], _helpers(fmi)
     with tempfile.TemporaryDirectory(prefix="hvsc_build_") as tmp:
         stage = Path(tmp) / "stage"
         stage.mkdir()
         shutil.copy2(script, stage)
-        shutil.copy2(helper, stage)
+        for helper in helpers:
+            shutil.copy2(helper, stage)
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-        extra = [str(stage / "hvsc_fmi.py"), str(stage / "hvsc_spec")]
+        extra = [str(stage / h.name) for h in helpers] + [str(stage / "hvsc_spec")]
         shutil.copytree(_package_dir("hvsc_spec"), stage / "hvsc_spec", ignore=ignore)
         if package:
             shutil.copytree(_package_dir(package), stage / private, ignore=ignore)
             extra.append(str(stage / private))
         made = Path(tmp) / "out"
-        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / script.name), "-d", str(made), *extra]
+        builder = "pythonfmu" if fmi == 2 else "pythonfmu3"
+        cmd = [sys.executable, "-m", builder, "build", "-f", str(stage / script.name), "-d", str(made), *extra]
         done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp)
         built = made / f"{model}.fmu"
         if done.returncode != 0 or not built.is_file():
             last = (done.stderr or done.stdout).strip().splitlines()
-            raise CosimError(f"pythonfmu could not build {model}: {last[-1] if last else 'no output'}")
-        partial = out_dir / f".{model}.fmu.partial"
+            raise CosimError(f"{builder} could not build {model}: {last[-1] if last else 'no output'}")
+        partial = target.with_name(f".{target.name}.partial")
         shutil.copyfile(built, partial)
-        os.replace(partial, fmu_path(model, out_dir))
-    return fmu_path(model, out_dir)
+        os.replace(partial, target)
+    return target
 
 
 def ensure_built(out_dir="build", models=tuple(FMUS), force=False):

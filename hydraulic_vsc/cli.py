@@ -99,8 +99,11 @@ def parser():
     p = _Parser(prog="hydraulic-vsc", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    b = sub.add_parser("build", help="build build/HydraulicActuator.fmu and build/VSCForceController.fmu")
+    b = sub.add_parser("build", help="build the project's FMUs (HydraulicActuator, VSCForceController, "
+                                     "SignalSource) into build/")
     b.add_argument("--out-dir", default="build", help="folder for the FMUs (default: build)")
+    b.add_argument("--fmi3", action="store_true",
+                   help="also build the FMI 3.0 plant, OUT_DIR/fmi3/HydraulicActuator3.fmu (needs pythonfmu3)")
 
     r = sub.add_parser("run", help="run a scenario (default: the paper's step test) and write a CSV")
     _system_options(r)
@@ -149,6 +152,9 @@ def parser():
 def cmd_build(args):
     for path, _ in builder.ensure_built(args.out_dir, force=True).values():
         print(f"built {path}")
+    if args.fmi3:
+        for model in builder.FMUS3:
+            print(f"built {builder.build(model, args.out_dir, fmi=3)}")
 
 
 def cmd_run(args):

@@ -11,17 +11,20 @@ from hydraulic_vsc.master import CoSimulation, CosimError, RunFailed
 from hvsc_spec.signals import make_signal
 
 HERE = Path(__file__).parent
-HELPER = HERE.parent / "fmu_src" / "hvsc_fmi.py"
+HELPERS = [HERE.parent / "fmu_src" / "hvsc_fmi.py", HERE.parent / "fmu_src" / "hvsc_guard.py"]
 
 
 @pytest.fixture(scope="session")
 def small(tmp_path_factory):
     out, stage = tmp_path_factory.mktemp("small"), tmp_path_factory.mktemp("stage")
-    shutil.copy(HELPER, stage)  # pythonfmu imports the script from its own folder while building
+    for helper in HELPERS:  # pythonfmu imports the script from its own folder while building
+        shutil.copy(helper, stage)
+    shutil.copytree(HERE.parent / "hvsc_spec", stage / "hvsc_spec", ignore=shutil.ignore_patterns("__pycache__"))
+    extra = [str(stage / h.name) for h in HELPERS] + [str(stage / "hvsc_spec")]
     for name in ("TestIntegrator", "TestGain", "TestFailing"):
         shutil.copy(HERE / "fmus" / f"{name}.py", stage)
         subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),
-                        "-d", str(out), str(stage / "hvsc_fmi.py")], check=True, capture_output=True, cwd=out)
+                        "-d", str(out), *extra], check=True, capture_output=True, cwd=out)
     return {n: out / f"Test{n.capitalize()}.fmu" for n in ("integrator", "gain", "failing")}
 
 

@@ -242,7 +242,7 @@ class CoSimulation:
                 own = {var: value for name, value in self.parameters.items()
                        for i, var in [split(name)] if i == inst}
                 fmu.set(list(own), list(own.values()), time=t0)
-                fmu.call("enterInitializationMode", time=t0)
+                fmu.enter_initialization()
                 driven = [x for x in ins if f"{inst}.{x}" in self.signals or f"{inst}.{x}" in source_of]
                 # a column index for a connected input, a function of t for a signal or a scaled connection
                 sources = [self._source(f"{inst}.{x}", index[source_of[f"{inst}.{x}"]], values)

@@ -53,6 +53,8 @@ def parse_value(text_or_value, var):
     return value
 
 
+_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}   # FMI 3.0 type -> the FMI 2.0 name the master uses
+_FMI3_CALLS = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 _INSTANCES = {}   # instance name -> FMU, for the logger
 _CALLBACKS = []
 
@@ -102,9 +104,13 @@ class FMU:
             raise CosimError(f"{instance}: {self.path} is not a readable FMU ({e})") from None
         except Exception as e:  # fmpy raises plain Exceptions for malformed model descriptions
             raise CosimError(f"{instance}: {self.path} has an invalid modelDescription.xml ({e})") from None
-        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
-            raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 co-simulation FMU "
+        if self.md.fmiVersion not in ("2.0", "3.0") or self.md.coSimulation is None:
+            raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 or 3.0 co-simulation FMU "
                              f"(fmiVersion {self.md.fmiVersion})")
+        self.fmi3 = self.md.fmiVersion == "3.0"
+        if self.fmi3:   # the master speaks FMI 2.0's type names; FMI 3.0's are mapped to them
+            for v in self.md.modelVariables:
+                v.type = _FMI3_TYPES.get(v.type, v.type)
         own = {v.name for v in self.md.modelVariables}
         names = dict(names or {})
         if len(set(names.values())) < len(names):
@@ -161,20 +167,35 @@ class FMU:
 
     def instantiate(self, start_time, stop_time):
         from fmpy import extract
-        from fmpy.fmi2 import FMU2Slave
 
         self._unzipped = tempfile.mkdtemp(prefix=f"hvsc_{self.instance}_")
         extract(str(self.path), self._unzipped)
         _INSTANCES[self.instance] = self
+        self._start, self._stop = start_time, stop_time
+        kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
+                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
         try:
-            self._slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
-                                    modelIdentifier=self.md.coSimulation.modelIdentifier,
-                                    instanceName=self.instance)
-            self._slave.instantiate(callbacks=_callbacks(), loggingOn=True)
+            if self.fmi3:
+                from fmpy.fmi3 import FMU3Slave
+                self._slave = FMU3Slave(**kwargs)
+                # FMI 3.0 takes a logger per instance, without varargs: no proxy, no dispatch by name
+                self._slave.instantiate(loggingOn=True, logMessage=lambda env, status, category, message:
+                                        self._receive(status, (message or b"").decode("utf-8", "replace")))
+            else:
+                from fmpy.fmi2 import FMU2Slave
+                self._slave = FMU2Slave(**kwargs)
+                self._slave.instantiate(callbacks=_callbacks(), loggingOn=True)
         except Exception as e:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
-        self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
+        if not self.fmi3:
+            self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
+
+    def enter_initialization(self):
+        if self.fmi3:
+            self.call("enterInitializationMode", startTime=self._start, stopTime=self._stop, time=self._start)
+        else:
+            self.call("enterInitializationMode", time=self._start)
 
     def _last_log(self, since=0):
         """': message' of the FMU's own account of a failure logged since index `since`.
@@ -202,7 +223,7 @@ class FMU:
             groups[var.type][0].append(var.valueReference)
             groups[var.type][1].append(value)
         for typ, (vrs, vals) in groups.items():
-            self.call(f"set{typ}", vrs, vals, time=time)
+            self.call(f"set{_FMI3_CALLS.get(typ, typ) if self.fmi3 else typ}", vrs, vals, time=time)
 
     def real_reader(self, names):
         """A function of no arguments returning the current values of the Real variables `names`.
@@ -212,12 +233,20 @@ class FMU:
         from fmpy.fmi2 import fmi2Real, fmi2ValueReference
         n = len(names)
         vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
-        values = (fmi2Real * n)()
-        get, component = self._slave.fmi2GetReal, self._slave.component
+        values = (fmi2Real * n)()   # the same C types as fmi3ValueReference and fmi3Float64
+        component = self._slave.component
+        if self.fmi3:
+            get = self._slave.fmi3GetFloat64
 
-        def read():
-            get(component, vrs, n, values)
-            return values[:]
+            def read():
+                get(component, vrs, n, values, n)
+                return values[:]
+        else:
+            get = self._slave.fmi2GetReal
+
+            def read():
+                get(component, vrs, n, values)
+                return values[:]
         return self._guarded(read, "getReal")
 
     def real_writer(self, names):
@@ -226,17 +255,38 @@ class FMU:
         n = len(names)
         vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
         values = (fmi2Real * n)()
-        put, component = self._slave.fmi2SetReal, self._slave.component
+        component = self._slave.component
+        if self.fmi3:
+            put = self._slave.fmi3SetFloat64
 
-        def write(new):
-            values[:] = new
-            put(component, vrs, n, values)
+            def write(new):
+                values[:] = new
+                put(component, vrs, n, values, n)
+        else:
+            put = self._slave.fmi2SetReal
+
+            def write(new):
+                values[:] = new
+                put(component, vrs, n, values)
         return self._guarded(write, "setReal")
 
     def stepper(self):
-        """A function (t, h) doing one fmi2DoStep from t over h."""
-        do_step, component = self._slave.fmi2DoStep, self._slave.component
-        return self._guarded(lambda t, h: do_step(component, t, h, 1), "doStep")
+        """A function (t, h) doing one doStep from t over h."""
+        component = self._slave.component
+        if not self.fmi3:
+            do_step = self._slave.fmi2DoStep
+            return self._guarded(lambda t, h: do_step(component, t, h, 1), "doStep")
+        from ctypes import c_bool, c_double
+        do_step = self._slave.fmi3DoStep
+        event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
+        flags = (byref(event), byref(terminate), byref(early), byref(last))
+
+        def step(t, h):
+            do_step(component, t, h, True, *flags)
+            if terminate.value:
+                raise CosimError(f"{self.instance}: asked to terminate the simulation at t = {t + h:.6g} s"
+                                 f"{self._last_log()}")
+        return self._guarded(step, "doStep")
 
     def _guarded(self, function, name, time=None):
         """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.

@@ -10,7 +10,9 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
+import zipfile
 from pathlib import Path
 
 from .master import CosimError
@@ -37,7 +39,7 @@ def sources(model, fmi=2):
     files = [fmu_src / f"{model}.py" if fmi == 2 else fmu_src / "fmi3" / f"{model}.py", *_helpers(fmi)]
     for folder in ([_package_dir(package)] if package else []) + [_package_dir("hvsc_spec")]:
         files += sorted(folder.glob("*.py"))
-    return files
+    return files + ([fmu_src / "shim" / "hvsc_shim.c"] if fmi == 2 else [])
 
 
 def _helpers(fmi):
@@ -87,9 +89,38 @@ def build(model, out_dir="build", fmi=2):
             last = (done.stderr or done.stdout).strip().splitlines()
             raise CosimError(f"{builder} could not build {model}: {last[-1] if last else 'no output'}")
         partial = target.with_name(f".{target.name}.partial")
-        shutil.copyfile(built, partial)
+        if fmi == 2 and shutil.which("gcc"):
+            add_shim(built, partial, model, Path(tmp))
+        else:
+            shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target
+
+
+def python_config():
+    """resources/hvsc_python.cfg: the Python a host without one loads to run the FMU (this interpreter)."""
+    lib = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
+    path = ":".join(p for p in sys.path if p and Path(p).is_dir())
+    return f"libpython={lib}\npythonpath={path}\npythonhome={sys.base_prefix}\n"
+
+
+def add_shim(built, out, model, tmp):
+    """Copy the FMU `built` to `out` with fmu_src/shim/hvsc_shim.c as its linux64 binary, in front of
+    pythonfmu's (renamed <model>_pythonfmu.so), so that C and C++ hosts can load it (see the shim)."""
+    import fmpy
+    source = _package_dir("hydraulic_vsc.fmu_src") / "shim" / "hvsc_shim.c"
+    shim = tmp / "shim.so"
+    done = subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
+                           str(source), "-o", str(shim), "-ldl"], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise CosimError(f"cannot compile the FMU shim: {done.stderr.strip().splitlines()[-1]}")
+    binary = f"binaries/linux64/{model}.so"
+    with zipfile.ZipFile(built) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            dst.writestr(f"binaries/linux64/{model}_pythonfmu.so" if item.filename == binary else item, data)
+        dst.write(shim, binary)
+        dst.writestr("resources/hvsc_python.cfg", python_config())
 
 
 def ensure_built(out_dir="build", models=tuple(FMUS), force=False):

@@ -22,7 +22,9 @@ def released(fmu_dir, fail):
         slave = next(o for o in gc.get_objects()
                      if type(o).__name__ == "VSCForceController" and getattr(o, "instance_name", "") == "probe")
         held = (slave.log_queue, type(slave), slave)   # our own references keep them countable
-        counts = lambda: [sys.getrefcount(o) for o in held]   # the same expression before and after
+        def counts():   # the same expression before and after, with no garbage pending that could hold refs
+            gc.collect()
+            return [sys.getrefcount(o) for o in held]
         before = counts()
         try:
             fmu.call("exitInitializationMode")

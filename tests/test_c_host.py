@@ -74,3 +74,10 @@ def test_a_wrong_libpython_is_reported(host, fmu_dir, tmp_path):
     done = run_host(host, fmu_dir / "HydraulicActuator.fmu", tmp_path, 1, {"u": 0.0}, ["F"],
                     env={**CLEAN, "HVSC_LIBPYTHON": "/nonexistent/libpython.so"})
     assert done.returncode == 4 and "cannot load libpython '/nonexistent/libpython.so'" in done.stderr
+
+
+def test_the_signal_source_runs_in_a_c_host(host, fmu_dir, tmp_path):
+    """SignalSource's defaults: a constant 0; the host sets no input (it has none) and reads y."""
+    done = run_host(host, fmu_dir / "SignalSource.fmu", tmp_path, 3, {}, ["y"])
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "0", "0"]

@@ -45,7 +45,8 @@ def sources(model, fmi=2):
 def _helpers(fmi):
     """The wrapper modules bundled beside the script."""
     fmu_src = _package_dir("hydraulic_vsc.fmu_src")
-    return [fmu_src / "hvsc_fmi.py", fmu_src / "hvsc_guard.py"] if fmi == 2 else [fmu_src / "hvsc_guard.py"]
+    shared = [fmu_src / "hvsc_guard.py", fmu_src / "hvsc_plant_slot.py"]
+    return [fmu_src / "hvsc_fmi.py", *shared] if fmi == 2 else shared
 
 
 def fmu_path(model, out_dir="build", fmi=2):

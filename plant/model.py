@@ -11,6 +11,14 @@ import math
 from .integrator import DormandPrince
 from .parameters import PlantParameters
 
+DESCRIPTION = "Electro-hydraulic actuator (valve, two chambers, piston, spring load), eqs (1)-(6) and Table 1"
+# The outputs of HydraulicActuator.outputs: name, unit, description (the FMUs declare them from here).
+OUTPUTS = (("F", "N", "net hydraulic force on the piston, A_i p_i - A_o p_o"),
+           ("x", "m", "piston position"),
+           ("v", "m/s", "piston velocity"),
+           ("p_i", "Pa", "inlet chamber pressure"),
+           ("p_o", "Pa", "outlet chamber pressure"),
+           ("x_sp", "m", "servo valve spool displacement"))
 DEFAULT_TOLERANCE = 1e-6  # integrator rtol: 2.4e-5 of each output's range at 3 ms measured, tests hold < 1e-3
 
 

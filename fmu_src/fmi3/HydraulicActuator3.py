@@ -7,19 +7,13 @@ from pythonfmu3 import (Boolean, DefaultExperiment, Fmi3Causality as C, Fmi3Slav
                         Float64)
 
 from hvsc_guard import guard
-from hvsc_plant import DEFAULT_TOLERANCE, HydraulicActuator as Model, PlantParameters
+from hvsc_plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
+from hvsc_plant_slot import PlantSlot
 from hvsc_spec import BASE_UNITS
 
-OUTPUTS = (("F", "N", "net hydraulic force on the piston, A_i p_i - A_o p_o"),
-           ("x", "m", "piston position"),
-           ("v", "m/s", "piston velocity"),
-           ("p_i", "Pa", "inlet chamber pressure"),
-           ("p_o", "Pa", "outlet chamber pressure"),
-           ("x_sp", "m", "servo valve spool displacement"))
 
-
-class HydraulicActuator3(Fmi3Slave):
-    description = "Electro-hydraulic actuator (valve, two chambers, piston, spring load), eqs (1)-(6) and Table 1"
+class HydraulicActuator3(PlantSlot, Fmi3Slave):
+    description = DESCRIPTION
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
 
     def __init__(self, **kwargs):
@@ -28,8 +22,6 @@ class HydraulicActuator3(Fmi3Slave):
         self.valve_dynamics = True
         self.tolerance = DEFAULT_TOLERANCE
         self.time = 0.0
-        self.u = 0.0
-        self._model = None
         self.register_variable(Float64("time", causality=C.independent, variability=V.continuous))
         self.register_variable(Float64("u", causality=C.input, variability=V.continuous, start=0.0, unit="1",
                                        description="valve command (spool travel x_sp = k_sp u)",
@@ -67,32 +59,22 @@ class HydraulicActuator3(Fmi3Slave):
 
     def _set_parameter(self, name, value):
         setattr(self.params, name, float(value))
-        self._model = None
+        self._reset()
 
-    def _set_command(self, u):
-        self.u = u
-        if self._model is not None:
-            self._model.set_command(u)
+    def model_arguments(self):
+        return (self.params,), dict(valve_dynamics=self.valve_dynamics, tolerance=self.tolerance)
 
-    @property
-    def model(self):
-        if self._model is None:
-            self._model = Model(self.params, valve_dynamics=self.valve_dynamics, tolerance=self.tolerance)
-            self._model.set_command(self.u)
-        return self._model
+    def invalid(self, error):   # pythonfmu3 reports an exception as fmi3Fatal, with this message
+        raise ValueError(f"invalid parameter: {error}") from None
 
     def exit_initialization_mode(self):
-        self._model = None
-        try:
-            self.model
-        except ValueError as e:   # pythonfmu3 reports an exception as fmi3Fatal, with this message
-            raise ValueError(f"invalid parameter: {e}") from None
+        self._reset()
+        self.model
 
     def do_step(self, current_time, step_size):
-        try:
-            self.model.advance(step_size)
-        except ArithmeticError as e:
-            self.log(f"t={current_time + step_size:g} s: {e} (u={self.u!r})", Fmi3Status.error)
+        problem = self.advance(current_time, step_size)
+        if problem:
+            self.log(problem, Fmi3Status.error)
             return False
         self.time = current_time + step_size
         return True

@@ -1,0 +1,43 @@
+"""What the FMI 2.0 and FMI 3.0 plant wrappers share: the model built lazily from the parameters set so
+far, the command held, one exchange step advanced (bundled into both)."""
+from hvsc_plant import HydraulicActuator as Model
+
+
+class PlantSlot:
+    _model = None
+    u = 0.0
+
+    def model_arguments(self):
+        """(args, kwargs) of the model for the current parameters."""
+        raise NotImplementedError
+
+    def invalid(self, error):
+        """Report a bad parameter (ValueError) the wrapper's way; must raise."""
+        raise error
+
+    def _reset(self):
+        self._model = None
+
+    def _set_command(self, u):
+        self.u = u
+        if self._model is not None:
+            self._model.set_command(u)
+
+    @property
+    def model(self):
+        if self._model is None:
+            args, kwargs = self.model_arguments()
+            try:
+                self._model = Model(*args, **kwargs)
+            except ValueError as e:
+                self.invalid(e)
+            self._model.set_command(self.u)
+        return self._model
+
+    def advance(self, current_time, step_size):
+        """Advance the model over the step; a message if the state blew up, else None."""
+        try:
+            self.model.advance(step_size)
+        except ArithmeticError as e:
+            return f"t={current_time + step_size:g} s: {e} (u={self.u!r})"
+        return None

@@ -98,11 +98,18 @@ def build(model, out_dir="build", fmi=2):
     return target
 
 
-def python_config():
-    """resources/hvsc_python.cfg: the Python a host without one loads to run the FMU (this interpreter)."""
+def python_config(wrapper):
+    """resources/hvsc_python.cfg: the Python a host without one loads to run the FMU (this interpreter), and
+    where pythonfmu's binary `wrapper` has finalizePythonInterpreter (see the shim), if nm can tell."""
     lib = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
     path = ":".join(p for p in sys.path if p and Path(p).is_dir())
-    return f"libpython={lib}\npythonpath={path}\npythonhome={sys.base_prefix}\n"
+    text = f"libpython={lib}\npythonpath={path}\npythonhome={sys.base_prefix}\n"
+    if shutil.which("nm"):
+        symbols = subprocess.run(["nm", str(wrapper)], capture_output=True, text=True).stdout.split("\n")
+        found = [line.split()[0] for line in symbols if line.endswith(" T finalizePythonInterpreter")]
+        if found:
+            text += f"finalize_offset=0x{found[0]}\n"
+    return text
 
 
 def add_shim(built, out, model, tmp):
@@ -120,8 +127,10 @@ def add_shim(built, out, model, tmp):
         for item in src.infolist():
             data = src.read(item)
             dst.writestr(f"binaries/linux64/{model}_pythonfmu.so" if item.filename == binary else item, data)
+            if item.filename == binary:
+                (tmp / "wrapper.so").write_bytes(data)
         dst.write(shim, binary)
-        dst.writestr("resources/hvsc_python.cfg", python_config())
+        dst.writestr("resources/hvsc_python.cfg", python_config(tmp / "wrapper.so"))
 
 
 def ensure_built(out_dir="build", models=tuple(FMUS), force=False):

@@ -297,11 +297,13 @@ def main(argv=None):
 
 
 def entry():
-    """Console entry point. Exits without interpreter finalization, where a process that had run
-    pythonfmu FMUs aborted with glibc's "corrupted double-linked list" in 10 of 12 runs of one FMU
-    build. The cause was not found: those runs raised no exception, so it is not pythonfmu's double
-    release after a Fatal (guarded in hvsc_fmi), and it has not been reproduced since. Everything the
-    command writes is written and closed by this point."""
+    """Console entry point. Exits without interpreter finalization: pythonfmu 0.7's binary has a
+    use-after-free in its teardown (its interpreter state is released by a static destructor and then
+    again by finalizePythonInterpreter; found with valgrind, see fmu_src/shim/hvsc_shim.c), which made a
+    process that had run its FMUs abort with glibc's "corrupted double-linked list" at exit, now and then.
+    The project's FMUs built with gcc present carry a shim that calls the finalizer in the right order;
+    FMUs built without it, or another tool's pythonfmu FMUs, do not. Everything the command writes is
+    written and closed by this point."""
     code = main()
     sys.stdout.flush()
     sys.stderr.flush()

@@ -81,3 +81,18 @@ def test_the_signal_source_runs_in_a_c_host(host, fmu_dir, tmp_path):
     done = run_host(host, fmu_dir / "SignalSource.fmu", tmp_path, 3, {}, ["y"])
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["0", "0", "0"]
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_the_teardown_touches_no_freed_memory(host, fmu_dir, tmp_path):
+    """pythonfmu's finalizePythonInterpreter used to decrement a count in memory its own static destructor
+    had freed (valgrind: 'Invalid read ... in finalizePythonInterpreter'); the shim now calls it first.
+    Without the shim's exit handler this test finds that read."""
+    md = read_model_description(str(fmu_dir / "SignalSource.fmu"))
+    folder = tmp_path / "s"
+    with zipfile.ZipFile(fmu_dir / "SignalSource.fmu") as z:
+        z.extractall(folder)
+    done = subprocess.run(["valgrind", str(host), str(folder), "SignalSource", md.guid, "3", "0.003", "", "11"],
+                          capture_output=True, text=True, env=CLEAN, timeout=300)
+    assert done.returncode == 0 and "ERROR SUMMARY" in done.stderr, done.stderr[-2000:]
+    assert "finalizePythonInterpreter" not in done.stderr, done.stderr[-3000:]

@@ -6,7 +6,16 @@
  * (or $HVSC_LIBPYTHON) with RTLD_GLOBAL and puts that configuration's sys.path entries (and
  * $HVSC_PYTHONPATH) on PYTHONPATH before the wrapper starts the interpreter. In a Python host nothing
  * is loaded and the host's own interpreter runs the FMU, as without the shim. Then it loads the wrapper
- * and forwards every FMI 2.0 co-simulation call to it. */
+ * and forwards every FMI 2.0 co-simulation call to it.
+ *
+ * It also works around a use-after-free in pythonfmu 0.7's teardown: the wrapper keeps its interpreter
+ * state in a global std::shared_ptr, whose static destructor (an exit handler) frees it, and then its
+ * destructor function finalizePythonInterpreter resets the same pointer again, decrementing a count in
+ * freed memory. That corrupts the heap: glibc aborts ("corrupted double-linked list", "corrupted unsorted
+ * chunks") at exit or when the library is unloaded, now and then. The shim calls finalizePythonInterpreter
+ * (found by the offset the build records, `finalize_offset`, since the symbol is not exported) from an exit
+ * handler registered after the wrapper's, so it runs first, while the state is alive; it leaves the pointer
+ * empty, and both later resets do nothing. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <libgen.h>
@@ -18,6 +27,12 @@
 #define PATH_LEN 4096
 static void *wrapper;
 static char error[PATH_LEN + 256];
+static void (*finalize)(void);
+
+static void finalize_first(void) {
+    if (finalize) finalize();
+    finalize = NULL;
+}
 
 static void config_value(const char *cfg, const char *key, char *out, size_t size) {
     FILE *f = fopen(cfg, "r");
@@ -80,6 +95,15 @@ static int load(void) {
     snprintf(target, sizeof target, "%s/%s_pythonfmu.so", dir, base);
     wrapper = dlopen(target, RTLD_NOW | RTLD_LOCAL);
     if (!wrapper) { snprintf(error, sizeof error, "cannot load %s: %s", target, dlerror()); return 0; }
+    config_value(cfg, "finalize_offset", path, sizeof path);
+    if (path[0]) {
+        Dl_info info;
+        void *known = dlsym(wrapper, "fmi2Instantiate");
+        if (known && dladdr(known, &info) && info.dli_fbase) {
+            finalize = (void (*)(void))((char *)info.dli_fbase + strtoul(path, NULL, 0));
+            atexit(finalize_first);   /* runs before the wrapper's own exit handlers, registered earlier */
+        }
+    }
     return 1;
 }
 

@@ -34,25 +34,32 @@ class DormandPrince:
         self.h = None
 
     def integrate(self, f, y, span):
-        n = len(y)
+        """y advanced by `span` under dy/dt = f(y). The stages are written out, not looped over: the
+        generic double loop cost three times the arithmetic for five states."""
+        (a21,), (a31, a32), (a41, a42, a43), (a51, a52, a53, a54), (a61, a62, a63, a64, a65) = _A[1:]
+        b1, _, b3, b4, b5, b6 = _B
+        e1, _, e3, e4, e5, e6, e7 = _E
+        rtol, atol, n = self.rtol, self.atol, len(y)
         t, k1 = 0.0, f(y)
         h = self.h if self.h is not None else span
         for _ in range(self.max_steps):
             last = h >= span - t
             if last:
                 h = span - t
-            ks = [k1]
-            for i in range(1, 6):
-                a = _A[i]
-                ks.append(f(tuple(y[j] + h * sum(a[s] * ks[s][j] for s in range(i)) for j in range(n))))
-            y_new = tuple(y[j] + h * sum(_B[s] * ks[s][j] for s in range(6)) for j in range(n))
+            k2 = f([y_ + h * a21 * q1 for y_, q1 in zip(y, k1)])
+            k3 = f([y_ + h * (a31 * q1 + a32 * q2) for y_, q1, q2 in zip(y, k1, k2)])
+            k4 = f([y_ + h * (a41 * q1 + a42 * q2 + a43 * q3) for y_, q1, q2, q3 in zip(y, k1, k2, k3)])
+            k5 = f([y_ + h * (a51 * q1 + a52 * q2 + a53 * q3 + a54 * q4)
+                    for y_, q1, q2, q3, q4 in zip(y, k1, k2, k3, k4)])
+            k6 = f([y_ + h * (a61 * q1 + a62 * q2 + a63 * q3 + a64 * q4 + a65 * q5)
+                    for y_, q1, q2, q3, q4, q5 in zip(y, k1, k2, k3, k4, k5)])
+            y_new = [y_ + h * (b1 * q1 + b3 * q3 + b4 * q4 + b5 * q5 + b6 * q6)
+                     for y_, q1, q3, q4, q5, q6 in zip(y, k1, k3, k4, k5, k6)]
             k7 = f(y_new)
-            ks.append(k7)
             err = 0.0
-            for j in range(n):
-                e = h * sum(_E[s] * ks[s][j] for s in range(7))
-                sc = self.atol[j] + self.rtol * max(abs(y[j]), abs(y_new[j]))
-                err += (e / sc) ** 2
+            for y_, z, q1, q3, q4, q5, q6, q7, tol in zip(y, y_new, k1, k3, k4, k5, k6, k7, atol):
+                e = h * (e1 * q1 + e3 * q3 + e4 * q4 + e5 * q5 + e6 * q6 + e7 * q7)
+                err += (e / (tol + rtol * max(abs(y_), abs(z)))) ** 2
             err = math.sqrt(err / n)
             if not math.isfinite(err):
                 raise ArithmeticError("the state is no longer finite")
@@ -62,6 +69,6 @@ class DormandPrince:
                 if not last:
                     self.h = h
             if err <= 1.0 and last:
-                return y
+                return tuple(y)
             h *= 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
         raise ArithmeticError(f"no convergence within {self.max_steps} steps")

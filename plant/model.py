@@ -32,32 +32,42 @@ def signed_root(dp: float, dp_lam: float) -> float:
     return dp / math.sqrt(math.sqrt(dp * dp + dp_lam * dp_lam))
 
 
+def _orifices(g, x_sp, p_i, p_o, p_s, p_e, dp_lam):
+    if x_sp >= 0.0:  # extension: supply -> inlet chamber, outlet chamber -> return
+        return g * x_sp * signed_root(p_s - p_i, dp_lam), g * x_sp * signed_root(p_o - p_e, dp_lam)
+    return g * x_sp * signed_root(p_i - p_e, dp_lam), g * x_sp * signed_root(p_s - p_o, dp_lam)  # retraction
+
+
 def flows(p: PlantParameters, x_sp: float, p_i: float, p_o: float):
     """Orifice flows (q_i, q_o) [m3/s] of eqs (2)-(3): q_i into the inlet chamber, q_o out of the outlet one."""
+    return _orifices(p.C_d * p.w * math.sqrt(2.0 / p.rho), x_sp, p_i, p_o, p.p_s, p.p_e, p.dp_lam)
+
+
+def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True):
+    """dy/dt as a function of the state alone, for the command u held: eqs (1), (4), (5), (6).
+
+    The parameters are bound once, as locals, because the integrator calls this about fifteen times
+    per 3 ms exchange step. With valve_dynamics False the spool follows the command at once
+    (x_sp = k_sp u is set by the caller) and its derivative is zero.
+    """
     g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
-    if x_sp >= 0.0:  # extension: supply -> inlet chamber, outlet chamber -> return
-        return (g * x_sp * signed_root(p.p_s - p_i, p.dp_lam),
-                g * x_sp * signed_root(p_o - p.p_e, p.dp_lam))
-    return (g * x_sp * signed_root(p_i - p.p_e, p.dp_lam),  # retraction
-            g * x_sp * signed_root(p.p_s - p_o, p.dp_lam))
+    A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a, p.p_s, p.p_e, p.dp_lam
+    c_i, c_o, spool, tau = p.beta / p.V_i, p.beta / p.V_o, p.k_sp * u, p.tau
+
+    def rhs(y):
+        x, v, p_i, p_o, x_sp = y
+        q_i, q_o = _orifices(g, x_sp, p_i, p_o, p_s, p_e, dp_lam)
+        return (v,
+                ((A_i * p_i - A_o * p_o) - d * v - k_e * (x - x_e)) / m_a,
+                c_i * (q_i - A_i * v),
+                c_o * (-q_o + A_o * v),
+                (spool - x_sp) / tau if valve_dynamics else 0.0)
+    return rhs
 
 
 def derivatives(p: PlantParameters, y, u: float, valve_dynamics: bool = True):
-    """dy/dt for state y under command u, eqs (1), (4), (5), (6).
-
-    With valve_dynamics False the spool follows the command at once (x_sp = k_sp u is set by the
-    caller) and its derivative is zero.
-    """
-    x, v, p_i, p_o, x_sp = y
-    q_i, q_o = flows(p, x_sp, p_i, p_o)
-    dx_sp = (p.k_sp * u - x_sp) / p.tau if valve_dynamics else 0.0
-    return (
-        v,
-        ((p.A_i * p_i - p.A_o * p_o) - p.d * v - p.k_e * (x - p.x_e)) / p.m_a,
-        p.beta / p.V_i * (q_i - p.A_i * v),
-        p.beta / p.V_o * (-q_o + p.A_o * v),
-        dx_sp,
-    )
+    """dy/dt for state y under command u (see rhs_of)."""
+    return rhs_of(p, u, valve_dynamics)(y)
 
 
 def force(p: PlantParameters, p_i: float, p_o: float) -> float:
@@ -89,14 +99,14 @@ class HydraulicActuator:
     def set_command(self, u: float) -> None:
         """Apply the command u; with a static valve the spool jumps to k_sp u at once."""
         self.u = float(u)
+        self._rhs = rhs_of(self.params, self.u, self.valve_dynamics)
         if not self.valve_dynamics:
             self.y = self.y[:4] + (self.params.k_sp * self.u,)
         self._update_outputs()
 
     def advance(self, h: float) -> None:
         """Integrate over h [s] with the command held. Raises ArithmeticError if the state blows up."""
-        p, u, vd = self.params, self.u, self.valve_dynamics
-        self.y = self._solver.integrate(lambda y: derivatives(p, y, u, vd), self.y, h)
+        self.y = self._solver.integrate(self._rhs, self.y, h)
         self._update_outputs()
 
     def _update_outputs(self):

@@ -13,7 +13,7 @@ rise_time_s           time from F crossing 10 % to crossing 90 % of the way from
 overshoot_pct         largest excursion of F beyond F_d(end), in % of |dF_d|; 0 if F never passes it
 steady_state_error_N  mean |F - F_d| over the last second
 chattering_rms_N      RMS of the ripple of sigma over the last second: sigma minus its least-squares
-                      parabola, high-passed at CUTOFF_HZ (zero-phase Butterworth). A constant offset
+                      parabola, with its spectrum below CUTOFF_HZ removed. A constant offset
                       (steady_state_error_N), a transient still creeping towards the reference, or a slow
                       oscillation that has not settled is not chattering; chattering is the fast switching
                       about the surface (tens of Hz up to the exchange rate's Nyquist frequency)
@@ -54,14 +54,46 @@ def step_index(F_d):
     return changed[0]
 
 
+def highpass_sections(cutoff, fs):
+    """A 4th-order Butterworth high-pass as two biquads [(b, a), ...] by the bilinear transform. Written
+    here because importing scipy.signal costs a second, more than a whole run."""
+    warped = 2 * fs * math.tan(math.pi * cutoff / fs)
+    sections, gain = [], 1.0
+    for k in (0, 1):   # one pole of each conjugate pair of the analog prototype, high-pass transformed
+        pole = warped / complex(math.cos(math.pi * (2 * k + 5) / 8), math.sin(math.pi * (2 * k + 5) / 8))
+        z = (2 * fs + pole) / (2 * fs - pole)
+        a = (1.0, -2 * z.real, abs(z) ** 2)
+        sections.append([(1.0, -2.0, 1.0), a])
+        gain *= (a[0] - a[1] + a[2]) / 4.0   # unit gain at the Nyquist frequency, z = -1
+    sections[0][0] = tuple(gain * b for b in sections[0][0])
+    return sections
+
+
+def _filter(sections, x):
+    """The sections applied in turn to the list x, each started at rest for x's first value (a high-pass
+    passes no constant, so x - x[0] starts at rest)."""
+    for (b0, b1, b2), (_, a1, a2) in sections:   # transposed direct form II
+        out, s1, s2, x0 = [], 0.0, 0.0, x[0]
+        for v in (v - x0 for v in x):
+            w = b0 * v + s1
+            s1, s2 = b1 * v - a1 * w + s2, b2 * v - a2 * w
+            out.append(w)
+        x = out
+    return x
+
+
 def ripple(t, y):
-    """The part of y (uniformly sampled on t) faster than CUTOFF_HZ."""
-    from scipy.signal import butter, sosfiltfilt
+    """The part of y (uniformly sampled on t) faster than CUTOFF_HZ: y minus its least-squares parabola,
+    high-passed forwards and backwards (zero phase) after an odd extension of 1/CUTOFF_HZ at each end."""
     rest = y - np.polyval(np.polyfit(t - t[0], y, 2), t - t[0])
-    nyquist = 0.5 / (t[1] - t[0])
-    if len(y) < 30 or CUTOFF_HZ >= nyquist:
+    fs = 1.0 / (t[1] - t[0])
+    pad = min(len(y) - 1, int(fs / CUTOFF_HZ))
+    if pad < 3 or CUTOFF_HZ >= fs / 2:
         return rest
-    return sosfiltfilt(butter(4, CUTOFF_HZ / nyquist, "highpass", output="sos"), rest)
+    x = np.concatenate([2 * rest[0] - rest[pad:0:-1], rest, 2 * rest[-1] - rest[-2:-pad - 2:-1]])
+    sections = highpass_sections(CUTOFF_HZ, fs)
+    x = _filter(sections, _filter(sections, x.tolist())[::-1])[::-1]
+    return np.array(x[pad:pad + len(y)])
 
 
 def dominant_frequency(t, y):

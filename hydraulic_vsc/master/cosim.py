@@ -260,9 +260,18 @@ class CoSimulation:
                     outputs=outputs, read=fmu.real_reader(outs) if outs else None,
                     feeds=coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs),
                     step=fmu.stepper()))
-            reading = [p for p in plan if p.read]
-            for p in reading:
+            for p in plan:
+                if p.read:
+                    values[p.outputs] = p.read()
+            # a direct-feedthrough FMU read again before any user takes its outputs needs no read after doStep
+            reading = [p for p, later in zip(plan, self._users_later(order)) if p.read and not (p.feeds and later)]
+
+            def read(p, t):
                 values[p.outputs] = p.read()
+                if not math.isfinite(sum(values[p.outputs])):
+                    bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
+                    raise CosimError(f"{bad} is {values[index[bad]]} at t = {t:.6g} s")
+
             for k in range(n + 1):
                 t = t0 + k * h
                 for p in plan:
@@ -272,7 +281,7 @@ class CoSimulation:
                         for i, v in zip(p.inputs, new):
                             values[i] = v
                     if p.feeds:
-                        values[p.outputs] = p.read()
+                        read(p, t)
                 rows[k] = values
                 recorded = k + 1
                 if k == n:
@@ -280,14 +289,17 @@ class CoSimulation:
                 for p in plan:
                     p.step(t, h)
                 for p in reading:
-                    values[p.outputs] = p.read()
-                    if not math.isfinite(sum(values[p.outputs])):
-                        bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
-                        raise CosimError(f"{bad} is {values[index[bad]]} at t = {t + h:.6g} s")
+                    read(p, t + h)
         except CosimError as e:
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
         return self._results(times, rows, columns, True, "")
+
+    def _users_later(self, order):
+        """For each instance in `order`: whether every FMU that takes its outputs comes after it."""
+        position = {inst: i for i, inst in enumerate(order)}
+        return [all(position[split(dest)[0]] > position[inst] for source, dest in self.connections
+                    if split(source)[0] == inst) for inst in order]
 
     def _source(self, dest, column, values):
         if dest not in self.scaling:

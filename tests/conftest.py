@@ -13,6 +13,6 @@ def fmu_dir(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def c_plant(tmp_path_factory):
-    """tests/fmus_c/HydraulicPlantC.fmu, compiled from C: the actuator with other names and units."""
-    import cfmu
-    return cfmu.build("HydraulicPlantC", tmp_path_factory.mktemp("cfmu"))
+    """HydraulicPlantC.fmu, compiled from C: the actuator with other names and units."""
+    from hydraulic_vsc import yardstick
+    return yardstick.build("HydraulicPlantC", tmp_path_factory.mktemp("cfmu"))

@@ -1,10 +1,10 @@
-"""The plant model against hand-worked values and a tight-tolerance Radau reference; the FMU against the model."""
+"""The plant model against hand-worked values and a tight-tolerance DOP853 reference; the FMU against the model."""
 import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from hydraulic_vsc.analysis import accuracy
 from hydraulic_vsc.master import FMU
 from plant import HydraulicActuator, PlantParameters, derivatives, signed_root
 
@@ -49,59 +49,19 @@ def test_hydraulic_mode_frequency():
     assert 180 < f < 195
 
 
-def commands(h, n, seed=1):
-    rng = np.random.default_rng(seed)
-    t = np.arange(n) * h
-    return 0.3 * np.sin(2 * np.pi * 3 * t) + 0.2 * rng.uniform(-1, 1, n)
-
-
-def reference(us, h, valve_dynamics):
-    """scipy's DOP853 (8th order) at rtol 1e-11, restarted at every command change.
-
-    An explicit method of another order and implementation than the model's; Radau at rtol 1e-10
-    gives the same reference to 1e-9 of each output's range (measured) but takes a minute here.
-    """
-    y = [0.0, 0.0, P.p_s / 2, P.p_s / 2, 0.0]
-    out = [list(y)]
-    for u in us:
-        if not valve_dynamics:
-            y[4] = P.k_sp * u
-        sol = solve_ivp(lambda t, s: derivatives(P, s, u, valve_dynamics), (0, h), y, method="DOP853",
-                        rtol=1e-11, atol=[1e-14, 1e-12, 1e-4, 1e-4, 1e-16])
-        y = list(sol.y[:, -1])
-        out.append(list(y))
-    out = np.array(out)
-    F = P.A_i * out[:, 2] - P.A_o * out[:, 3]
-    return np.column_stack([F, out])
-
-
-def run_model(us, h, valve_dynamics):
-    m = HydraulicActuator(P, valve_dynamics=valve_dynamics, tolerance=1e-6)
-    rows = []
-    for u in [*us, None]:
-        o = m.outputs
-        rows.append([o["F"], o["x"], o["v"], o["p_i"], o["p_o"], o["x_sp"]])
-        if u is not None:
-            m.set_command(u)
-            m.advance(h)
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("valve_dynamics", [True, False])
 @pytest.mark.parametrize("h", [0.003, 0.0005])
 def test_accuracy_against_reference(h, valve_dynamics):
     n = int(round(0.6 / h))
-    us = commands(h, n)
-    ref = reference(us, h, valve_dynamics)
-    got = run_model(us, h, valve_dynamics)
-    cols = [0, 1, 2, 3, 4] if valve_dynamics else [0, 1, 2, 3]  # a static spool is k_sp u, not integrated
-    err = np.abs(got[:, cols] - ref[:, cols]).max(axis=0) / np.ptp(ref[:, cols], axis=0)
+    us = accuracy.commands(h, n)
+    err = accuracy.errors(accuracy.run_model(us, h, valve_dynamics), accuracy.reference(us, h, valve_dynamics),
+                          valve_dynamics)
     assert err.max() < 1e-3, err
 
 
 def test_fmu_matches_model(fmu_dir):
     """The FMU wrapper adds nothing: stepping it gives the module's numbers."""
-    h, us = 0.003, commands(0.003, 100, seed=2)
+    h, us = 0.003, accuracy.commands(0.003, 100, seed=2)
     fmu = FMU(fmu_dir / "HydraulicActuator.fmu", "plant")
     fmu.instantiate(0.0, 1.0)
     try:
@@ -117,7 +77,7 @@ def test_fmu_matches_model(fmu_dir):
             rows.append(read())
     finally:
         fmu.free()
-    assert np.array_equal(np.array(rows), run_model(us, h, True))
+    assert np.array_equal(np.array(rows), accuracy.run_model(us, h, True))
 
 
 def test_invalid_parameters_are_named():

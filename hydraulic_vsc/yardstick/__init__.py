@@ -1,4 +1,6 @@
-"""Build an FMI 2.0 co-simulation FMU from C source with gcc and the FMI headers that fmpy ships."""
+"""A plant FMU compiled from C (HydraulicPlantC.c, the actuator with other names and units): the
+yardstick of the benchmark and another tool's FMU in the tests. Built with gcc and the FMI headers that
+fmpy ships."""
 import shutil
 import subprocess
 import zipfile
@@ -6,13 +8,15 @@ from pathlib import Path
 
 import fmpy
 
-SOURCES = Path(__file__).parent / "fmus_c"
+from ..master import CosimError
+
+SOURCES = Path(__file__).parent
 
 
 def build(name, out_dir):
-    """out_dir/NAME.fmu from tests/fmus_c/NAME.c and NAME.xml (its modelDescription.xml)."""
+    """out_dir/NAME.fmu from NAME.c and NAME.xml (its modelDescription.xml) in this folder."""
     if shutil.which("gcc") is None:
-        raise RuntimeError("gcc is needed to build the C test FMUs")
+        raise CosimError("gcc is needed to build the C plant FMU")
     out_dir = Path(out_dir)
     binary = out_dir / f"{name}.so"
     headers = Path(fmpy.__file__).parent / "c-code"

@@ -133,6 +133,10 @@ def parser():
     rp.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     rp.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
 
+    bn = sub.add_parser("bench", help="measure a run's cost, where an exchange step's time goes, the plant "
+                                       "against a C plant FMU, and integrator designs (about a minute)")
+    bn.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+
     x = sub.add_parser("export-ssp", help="write a scenario and its FMUs as an SSP 1.0 archive")
     _system_options(x)
     x.add_argument("--out", default="system.ssp", help="the archive (default: system.ssp)")
@@ -239,6 +243,11 @@ def cmd_plot(args):
     print(f"wrote {path}")
 
 
+def cmd_bench(args):
+    from . import bench
+    print("\n".join(bench.run(args.build_dir)))
+
+
 def cmd_export_ssp(args):
     path = api.export_ssp(args.scenario, args.out, set=dict(args.set), swap=_swap(args), names=_names(args),
                           scale=_scale(args), build_dir=args.build_dir)
@@ -283,7 +292,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
-         "export-ssp": cmd_export_ssp, "validate": cmd_validate, "info": cmd_info}[args.command](args)
+         "export-ssp": cmd_export_ssp, "validate": cmd_validate, "bench": cmd_bench,
+         "info": cmd_info}[args.command](args)
     except RunFailed as e:
         print(f"hydraulic-vsc: run failed: {e}", file=sys.stderr)
         return 1

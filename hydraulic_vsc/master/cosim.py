@@ -16,6 +16,7 @@ Row k of the results holds the values exchanged at t_k: each input as set for th
 each output as read for that exchange.
 """
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Callable, NamedTuple
 
@@ -55,6 +56,7 @@ class Results:
     error: str = ""
     log: dict = field(default_factory=dict)   # instance -> [(status, message), ...]
     units: dict = field(default_factory=dict)  # "instance.variable" -> its declared unit, or None
+    loop_s: float = 0.0                        # wall time of the stepping loop alone [s]
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]
@@ -272,6 +274,7 @@ class CoSimulation:
                     bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
                     raise CosimError(f"{bad} is {values[index[bad]]} at t = {t:.6g} s")
 
+            started = time.perf_counter()
             for k in range(n + 1):
                 t = t0 + k * h
                 for p in plan:
@@ -293,7 +296,9 @@ class CoSimulation:
         except CosimError as e:
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
-        return self._results(times, rows, columns, True, "")
+        results = self._results(times, rows, columns, True, "")
+        results.loop_s = time.perf_counter() - started
+        return results
 
     def _users_later(self, order):
         """For each instance in `order`: whether every FMU that takes its outputs comes after it."""

@@ -1,0 +1,176 @@
+"""hydraulic-vsc bench: what one run costs, where the time of an exchange step goes, and how the plant's
+integrator and FMU compare with a plant FMU compiled from C. Prints its figures; asserts nothing."""
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from controller import ControllerParameters, control
+from plant import PlantParameters, rhs_of
+
+from . import api, build as builder, yardstick
+from .analysis import accuracy
+from .master import FMU, CoSimulation
+
+SPAN = 10.0   # the paper's step test
+
+
+def cpu():
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def best(f, repeat=3):
+    """The least wall time [s] of `repeat` calls of f()."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def whole_process(build_dir, out):
+    """Wall time [s] of `hydraulic-vsc run` as a fresh process: start, imports, FMU load, run, CSV."""
+    cmd = [sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(build_dir), "--out", str(out)]
+    return best(lambda: subprocess.run(cmd, check=True, capture_output=True))
+
+
+def loop_per_step(build_dir):
+    """(loop [s] for the baseline, number of exchange steps): the stepping loop alone, best of three."""
+    runs = [api.run(build_dir=build_dir) for _ in range(3)]
+    return min(r.loop_s for r in runs), len(runs[0].time) - 1
+
+
+def fmi_call_costs(build_dir, n=5000):
+    """us per setReal, getReal and doStep of pythonfmu's trivial SignalSource, through the master's accessors."""
+    fmu = FMU(builder.fmu_path("SignalSource", build_dir), "probe")
+    fmu.instantiate(0.0, 1e9)
+    try:
+        fmu.enter_initialization()
+        fmu.call("exitInitializationMode")
+        read, step = fmu.real_reader(["y"]), fmu.stepper()
+        write = fmu.real_writer(["value"])   # a parameter: the cost of a set, not its effect
+        costs = {}
+        for name, f in (("getReal", read), ("setReal", lambda: write([0.0])),
+                        ("doStep", lambda: step(0.0, 0.003))):
+            t = time.perf_counter()
+            for _ in range(n):
+                f()
+            costs[name] = (time.perf_counter() - t) / n * 1e6
+        return costs
+    finally:
+        fmu.free()
+
+
+def module_costs(commands, h=0.003):
+    """us per 3 ms step of the plant module (the baseline's own commands) and per call of the law."""
+    from plant import HydraulicActuator
+    m = HydraulicActuator(PlantParameters())
+    t = time.perf_counter()
+    for u in commands:
+        m.set_command(u)
+        m.advance(h)
+    plant_us = (time.perf_counter() - t) / len(commands) * 1e6
+    p, n = ControllerParameters(), 20000
+    t = time.perf_counter()
+    for _ in range(n):
+        control(p, 500.0, 1000.0, 0.01, 1.0e7, 8.0e6)
+    return plant_us, (time.perf_counter() - t) / n * 1e6
+
+
+def rk4_model(substeps):
+    """A fixed-step classical Runge-Kutta replay of the plant, the other integrator design compared."""
+    p = PlantParameters()
+
+    def run(us, h, valve_dynamics):
+        y = (0.0, 0.0, p.p_s / 2, p.p_s / 2, 0.0)
+        rows, dt = [], h / substeps
+        for u in [*us, None]:
+            rows.append([p.A_i * y[2] - p.A_o * y[3], *y])
+            if u is None:
+                break
+            if not valve_dynamics:
+                y = y[:4] + (p.k_sp * u,)
+            f = rhs_of(p, u, valve_dynamics)
+            for _ in range(substeps):
+                k1 = f(y)
+                k2 = f([a + dt / 2 * b for a, b in zip(y, k1)])
+                k3 = f([a + dt / 2 * b for a, b in zip(y, k2)])
+                k4 = f([a + dt * b for a, b in zip(y, k3)])
+                y = tuple(a + dt / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4))
+        return np.array(rows)
+    return run
+
+
+def integrators(h=0.003, span=0.6):
+    """[(design, worst error of range, us per 3 ms step)] on the accuracy test's command sequence."""
+    us = accuracy.commands(h, int(round(span / h)))
+    ref = accuracy.reference(us, h, True)
+    designs = [(f"Dormand-Prince 5(4), rtol {tol:g}", lambda u, h_, vd, tol=tol: accuracy.run_model(u, h_, vd, tol))
+               for tol in (1e-4, 1e-5, 1e-6, 1e-7)]
+    designs += [(f"classical RK4, {n} fixed substeps", rk4_model(n)) for n in (3, 6, 12)]
+    rows = []
+    for name, run in designs:
+        got, seconds = None, math.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            got = run(us, h, True)
+            seconds = min(seconds, time.perf_counter() - t)
+        err = accuracy.errors(got, ref, True).max() if np.all(np.isfinite(got)) else math.inf
+        rows.append((name, err, seconds / len(us) * 1e6))
+    return rows
+
+
+def plant_only(plant, names=None):
+    """us per exchange step of a system of the plant alone, driven by a sine command (no controller)."""
+    signals = {"plant.u": {"type": "sine", "amplitude": 0.5, "frequency": 3.0}}
+    runs = [CoSimulation({"plant": plant}, [], signals, {}, names=names).run(0.003, SPAN) for _ in range(3)]
+    return min(r.loop_s for r in runs) / (len(runs[0].time) - 1) * 1e6
+
+
+def run(build_dir="build"):
+    """Measure everything and return the report's lines."""
+    builder.ensure_built(build_dir)
+    lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
+             f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
+    with tempfile.TemporaryDirectory() as tmp:
+        whole = whole_process(build_dir, Path(tmp) / "r.csv")
+        c_plant = yardstick.build("HydraulicPlantC", tmp)
+        loop, n = loop_per_step(build_dir)
+        res = api.run(build_dir=build_dir)
+        calls = fmi_call_costs(build_dir)
+        plant_us, law_us = module_costs(res["plant.u"][:-1])
+        ours_alone = plant_only(builder.fmu_path("HydraulicActuator", build_dir))
+        c_alone = plant_only(c_plant, names={"plant": {"u": "valve_cmd"}})
+    per_step = loop / n * 1e6
+    lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
+              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 50x), "
+              f"{per_step:.0f} us per exchange step", ""]
+    # per step, gauss-seidel: controller setReal, getReal, doStep; plant setReal, getReal, doStep, getReal
+    fmi = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
+    rest = per_step - fmi - plant_us - law_us
+    lines += ["where an exchange step's time goes (gauss-seidel, two FMUs):",
+              f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {plant_us:7.1f} us",
+              f"  control law (module)                                        {law_us:7.1f} us",
+              f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
+              f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us",
+              f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
+    lines += ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
+              f"  project's plant FMU {ours_alone:.0f} us per step, C plant FMU {c_alone:.0f} us per step: "
+              f"ratio {ours_alone / c_alone:.1f} (target <= 2)", ""]
+    lines += ["integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
+              "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
+    for name, err, us in integrators():
+        lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
+    return lines

@@ -91,3 +91,12 @@ def test_blow_up_is_an_error_not_nan():
     m.set_command(math.nan)
     with pytest.raises(ArithmeticError):
         m.advance(0.003)
+
+
+def test_the_benchmarks_rk4_design_meets_the_bar_with_12_substeps():
+    """The benchmark's other integrator design, fixed-step RK4, against the same DOP853 reference."""
+    from hydraulic_vsc import bench
+    us = accuracy.commands(0.003, 50)
+    ref = accuracy.reference(us, 0.003, True)
+    assert accuracy.errors(bench.rk4_model(12)(us, 0.003, True), ref, True).max() < 1e-3
+    assert accuracy.errors(bench.rk4_model(3)(us, 0.003, True), ref, True).max() > 1e-3

@@ -42,12 +42,13 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
 
 
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
-        verbose=False, names=None, scale=None) -> Results:
+        verbose=False, names=None, scale=None, real_time=False) -> Results:
     """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
 
     set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"};
     names: {"instance": {"system name": "the FMU's name"}} added to the scenario's name maps;
-    scale: {"instance.input": factor or (factor, offset)} for the connection into that input.
+    scale: {"instance.input": factor or (factor, offset)} for the connection into that input;
+    real_time: pace the exchanges to the wall clock and count overruns (see CoSimulation.run).
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -56,7 +57,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
                           parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names))
     return system.run(step if step is not None else sc.step,
                       stop_time if stop_time is not None else sc.stop_time,
-                      sc.start_time, coupling or sc.coupling)
+                      sc.start_time, coupling or sc.coupling, real_time)
 
 
 def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):

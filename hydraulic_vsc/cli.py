@@ -111,6 +111,8 @@ def parser():
     r.add_argument("--stop-time", type=_number, help="stop time in s (default: the scenario's)")
     r.add_argument("--coupling", choices=COUPLINGS, help="gauss-seidel (default) or jacobi; see README")
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
+    r.add_argument("--real-time", action="store_true",
+                   help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
     r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")
     r.add_argument("--plot", metavar="FILE.png", help="draw F, u_c, u_n and u against time")
 
@@ -166,7 +168,7 @@ def cmd_run(args):
     try:
         results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), names=_names(args),
                           scale=_scale(args), step=args.step, stop_time=args.stop_time, coupling=args.coupling,
-                          build_dir=args.build_dir, verbose=args.verbose)
+                          build_dir=args.build_dir, verbose=args.verbose, real_time=args.real_time)
     except RunFailed as e:
         if len(e.results.time):
             api.write_csv(e.results, args.out)
@@ -198,6 +200,9 @@ def summary(results, args, elapsed, values):
              f"{'signal':<22}{'initial':>14}{'final':>14}{'min':>14}{'max':>14}"]
     for name, y in results.columns.items():
         lines.append(f"{name:<22}{y[0]:>14.6g}{y[-1]:>14.6g}{y.min():>14.6g}{y.max():>14.6g}")
+    if args.real_time:
+        lines.append(f"real time: {results.overruns} exchange(s) more than one step late"
+                     + (f", the worst {results.worst_late_s * 1e3:.2f} ms" if results.overruns else ""))
     if values:
         lines.append("metrics (after the reference step): " + ", ".join(
             f"{k} {'-' if v is None else f'{v:.4g}'}" for k, v in values.items()))

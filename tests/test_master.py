@@ -117,3 +117,15 @@ def test_signals_by_hand(tmp_path):
                           ({"type": "table", "file": "missing.csv"}, "cannot read table")):
         with pytest.raises(ValueError, match=pattern):
             make_signal(spec, "s", tmp_path)
+
+
+def test_real_time_paces_the_loop_and_counts_overruns(small):
+    """Paced, 0.3 s of simulated time takes at least 0.3 s of wall time; at a 10 us step, which two FMUs
+    cannot keep (about 60 us an exchange), exchanges fall behind and are counted."""
+    paced = loop(small).run(0.01, 0.3, real_time=True)
+    assert paced.loop_s >= 0.3 - 1e-3
+    free = loop(small).run(0.01, 0.3)
+    assert free.loop_s < 0.1 and free.overruns == 0
+    assert np.array_equal(paced["int.y"], free["int.y"])
+    behind = loop(small).run(1e-5, 0.02, real_time=True)
+    assert behind.overruns > 100 and behind.worst_late_s > 1e-5

@@ -57,6 +57,8 @@ class Results:
     log: dict = field(default_factory=dict)   # instance -> [(status, message), ...]
     units: dict = field(default_factory=dict)  # "instance.variable" -> its declared unit, or None
     loop_s: float = 0.0                        # wall time of the stepping loop alone [s]
+    overruns: int = 0                          # real-time runs: exchanges more than a step late
+    worst_late_s: float = 0.0                  # real-time runs: the latest of them [s]
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]
@@ -211,19 +213,23 @@ class CoSimulation:
             done.update(ready)
         return order
 
-    def run(self, step, stop_time, start_time=0.0, coupling="gauss-seidel"):
-        """Run the system; return Results, or raise RunFailed carrying the rows computed so far."""
+    def run(self, step, stop_time, start_time=0.0, coupling="gauss-seidel", real_time=False):
+        """Run the system; return Results, or raise RunFailed carrying the rows computed so far.
+
+        real_time: pace the loop to the wall clock, exchange k at k h after the first; an exchange that
+        starts more than one step after its time is an overrun (Results.overruns, Results.worst_late_s).
+        """
         if coupling not in COUPLINGS:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
         n = check_time_grid(step, start_time, stop_time)
         order = self.feedthrough_order() if coupling == "gauss-seidel" else list(self.fmus)
         try:
-            return self._run(order, n, step, start_time, stop_time, coupling)
+            return self._run(order, n, step, start_time, stop_time, coupling, real_time)
         finally:
             for fmu in self.fmus.values():
                 fmu.free()
 
-    def _run(self, order, n, h, t0, stop_time, coupling):
+    def _run(self, order, n, h, t0, stop_time, coupling, real_time=False):
         columns, ports = [], []
         for inst in order:
             fmu = self.fmus[inst]
@@ -275,8 +281,15 @@ class CoSimulation:
                     raise CosimError(f"{bad} is {values[index[bad]]} at t = {t:.6g} s")
 
             started = time.perf_counter()
+            overruns, worst = 0, 0.0
             for k in range(n + 1):
                 t = t0 + k * h
+                if real_time:
+                    late = time.perf_counter() - (started + k * h)
+                    if late < 0:
+                        time.sleep(-late)
+                    elif late > h:
+                        overruns, worst = overruns + 1, max(worst, late)
                 for p in plan:
                     if p.write:
                         new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
@@ -298,6 +311,7 @@ class CoSimulation:
                                                   str(e))) from None
         results = self._results(times, rows, columns, True, "")
         results.loop_s = time.perf_counter() - started
+        results.overruns, results.worst_late_s = overruns, worst
         return results
 
     def _users_later(self, order):

@@ -120,6 +120,9 @@ def parser():
     _system_options(w)
     w.add_argument("--vary", action="append", default=[], type=_axis, metavar="INSTANCE.NAME=A,B,C",
                    help="an axis of the grid (repeatable); also step=..., stop_time=..., coupling=...")
+    w.add_argument("--sample", type=_count, metavar="N",
+                   help="N draws from the scenario's distributions (normal, uniform) at each grid point")
+    w.add_argument("--seed", type=int, default=0, help="the random seed of --sample (default 0)")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
@@ -219,7 +222,7 @@ def _progress(done, total, row):
 
 def cmd_sweep(args):
     rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
-                            names=_names(args), scale=_scale(args),
+                            names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
                             out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
                             progress=_progress)
     failed = [r for r in rows if r["status"] != "ok"]

@@ -15,7 +15,7 @@ from pathlib import Path
 from .master import COUPLINGS, CosimError
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
-        "coupling", "sweep", "names"}
+        "coupling", "sweep", "names", "distributions"}
 BASELINE = "baseline"
 
 
@@ -31,6 +31,7 @@ class Scenario:
     coupling: str = "gauss-seidel"
     sweep: dict = field(default_factory=dict)   # a grid {axis: [values]} or a list of points [{axis: value}]
     names: dict = field(default_factory=dict)   # {instance: {system name: the FMU's own name}}
+    distributions: dict = field(default_factory=dict)   # {"instance.name": {"type": "normal"|"uniform", ...}}
     description: str = ""
     folder: Path = Path(".")
 
@@ -88,7 +89,7 @@ def _parse(data, folder, label):
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
     for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
-                      ("names", dict)):
+                      ("names", dict), ("distributions", dict)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):

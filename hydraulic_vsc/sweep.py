@@ -12,6 +12,7 @@ and the GIL would serialise threads anyway.
 import csv
 import dataclasses
 import itertools
+import math
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -28,14 +29,44 @@ TABLE = "table.csv"
 RUNS = "runs"
 
 
-def grid(scenario, vary=None):
+DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
+
+
+def draws(distributions, n, seed):
+    """n points {name: value} drawn from {name: {"type": "normal", "mean", "std"} or {"type": "uniform",
+    "low", "high"}} with numpy's generator seeded by `seed`: the same seed, the same draws."""
+    import numpy as np
+    if not distributions:
+        raise CosimError("--sample needs the scenario's 'distributions' ({\"plant.beta\": {\"type\": \"normal\", "
+                         "\"mean\": 689e6, \"std\": 3e7}, ...})")
+    rng = np.random.default_rng(seed)
+    columns = {}
+    for name, spec in distributions.items():
+        kind = spec.get("type") if isinstance(spec, dict) else None
+        if kind not in DISTRIBUTIONS or set(spec) != {"type", *DISTRIBUTIONS[kind]}:
+            raise CosimError(f"distribution of {name}: give type normal (mean, std) or uniform (low, high), "
+                             f"got {spec!r}")
+        a, b = (spec[k] for k in DISTRIBUTIONS[kind])
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (a, b)) \
+                or (kind == "normal" and b < 0) or (kind == "uniform" and b < a):
+            raise CosimError(f"distribution of {name}: {DISTRIBUTIONS[kind]} must be finite numbers, "
+                             f"{'std >= 0' if kind == 'normal' else 'low <= high'} (got {a!r}, {b!r})")
+        columns[name] = rng.normal(a, b, n) if kind == "normal" else rng.uniform(a, b, n)
+    return [{name: float(values[i]) for name, values in columns.items()} for i in range(n)]
+
+
+def grid(scenario, vary=None, sample=0, seed=0):
     """The list of points {axis: value}: the scenario's sweep (a grid {axis: [values]}, or a list of points)
-    combined with the grid `vary`, whose axes replace those of the same name."""
+    combined with the grid `vary`, whose axes replace those of the same name, and, with sample > 0, with
+    that many draws from the scenario's distributions at each point."""
     vary = vary or {}
     base = scenario.sweep if isinstance(scenario.sweep, list) else \
         _product({k: v for k, v in scenario.sweep.items() if k not in vary})
     extra = _product(vary)
     points = [{**{k: v for k, v in p.items() if k not in vary}, **q} for p in base for q in extra]
+    if sample:
+        drawn = draws(scenario.distributions, sample, seed)
+        points = [{**p, **d} for p in points for d in drawn]
     for name in {k for p in points for k in p}:
         if name not in RUN_OPTIONS and "." not in name:
             raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}")
@@ -95,13 +126,13 @@ def _run_point(task):
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
-        window=1.0, progress=None, names=None, scale=None):
+        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
     """
     sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
-    points = grid(sc, vary)
+    points = grid(sc, vary, sample, seed)
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = dataclasses.replace(sc, names=api.merge_names(sc.names, names),
                              connections=api.scaled(sc.connections, scale))

@@ -159,3 +159,21 @@ def test_base_merges_parameters_and_refuses_cycles(tmp_path):
     (tmp_path / "e.json").write_text(json.dumps({"base": "missing.json"}))
     with pytest.raises(CosimError, match="scenario not found: missing.json"):
         api.load_scenario(str(tmp_path / "e.json"))
+
+
+def test_sample_draws_from_the_distributions_with_a_seed():
+    sc = api.load_scenario("robustness")
+    a, b, c = sweep.grid(sc, sample=200, seed=1), sweep.grid(sc, sample=200, seed=1), sweep.grid(sc, sample=200, seed=2)
+    assert a == b and a != c and len(a) == 200
+    beta = np.array([p["plant.beta"] for p in a])
+    k_e = np.array([p["plant.k_e"] for p in a])
+    assert abs(beta.mean() - 689e6) < 4 * 34.45e6 / np.sqrt(200)       # 4 standard errors
+    assert 60e3 <= k_e.min() and k_e.max() <= 90e3
+    grid = sweep.grid(sc, {"controller.K_sigma": [1000.0, 2000.0]}, sample=3, seed=1)
+    assert len(grid) == 6 and grid[0]["controller.K_sigma"] == 1000.0 and grid[3]["plant.beta"] == grid[0]["plant.beta"]
+    sc.distributions = {"plant.beta": {"type": "normal", "mean": 689e6, "std": -1}}
+    with pytest.raises(CosimError, match="std >= 0"):
+        sweep.grid(sc, sample=2)
+    sc.distributions = {}
+    with pytest.raises(CosimError, match="--sample needs the scenario's 'distributions'"):
+        sweep.grid(sc, sample=2)

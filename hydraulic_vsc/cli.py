@@ -123,6 +123,8 @@ def parser():
     w.add_argument("--sample", type=_count, metavar="N",
                    help="N draws from the scenario's distributions (normal, uniform) at each grid point")
     w.add_argument("--seed", type=int, default=0, help="the random seed of --sample (default 0)")
+    w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
+                                                     "(pip install 'hydraulic-vsc[dask]')")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
@@ -220,11 +222,22 @@ def _progress(done, total, row):
           end=end, file=sys.stderr, flush=True)
 
 
+def dask_executor(address):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CosimError("--dask needs dask's distributed package: pip install 'hydraulic-vsc[dask]'") from None
+    try:
+        return Client(address, timeout=10).get_executor()
+    except (OSError, TimeoutError, ValueError) as e:
+        raise CosimError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+
+
 def cmd_sweep(args):
     rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
                             names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
                             out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
-                            progress=_progress)
+                            progress=_progress, executor=dask_executor(args.dask) if args.dask else None)
     failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)

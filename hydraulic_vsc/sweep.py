@@ -126,10 +126,12 @@ def _run_point(task):
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
-        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0):
+        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
+    executor: a concurrent.futures-style executor to run on instead (e.g. a Dask client's
+    get_executor()); its workers need this project installed and the FMUs and out_dir at the same paths.
     """
     sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
@@ -156,7 +158,10 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         if progress:
             progress(len(rows), len(tasks), row)
 
-    if workers == 1:
+    if executor is not None:
+        for future in as_completed([executor.submit(_run_point, task) for task in tasks]):
+            done(future.result())
+    elif workers == 1:
         for task in tasks:
             done(_run_point(task))
     else:

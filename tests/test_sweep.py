@@ -177,3 +177,19 @@ def test_sample_draws_from_the_distributions_with_a_seed():
     sc.distributions = {}
     with pytest.raises(CosimError, match="--sample needs the scenario's 'distributions'"):
         sweep.grid(sc, sample=2)
+
+
+def test_a_sweep_runs_on_a_dask_cluster(tmp_path, fmu_dir):
+    """A LocalCluster of two worker processes, through the same executor interface as the local pool:
+    the same rows as an in-process sweep."""
+    distributed = pytest.importorskip("distributed")
+    vary = {"controller.K_sigma": [1500.0, 3000.0]}
+    local, _ = sweep.run(short(), vary=vary, out_dir=tmp_path / "local", build_dir=fmu_dir, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path / "dask", build_dir=fmu_dir,
+                                executor=client.get_executor())
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for a, b in zip(local, rows):
+        assert {k: a[k] for k in metrics.NAMES} == {k: b[k] for k in metrics.NAMES}
+    assert (tmp_path / "dask" / "runs" / "run-001.csv").is_file()

@@ -185,8 +185,8 @@ def test_a_sweep_runs_on_a_dask_cluster(tmp_path, fmu_dir):
     distributed = pytest.importorskip("distributed")
     vary = {"controller.K_sigma": [1500.0, 3000.0]}
     local, _ = sweep.run(short(), vary=vary, out_dir=tmp_path / "local", build_dir=fmu_dir, workers=1)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    with cluster, distributed.Client(cluster) as client:
         rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path / "dask", build_dir=fmu_dir,
                                 executor=client.get_executor())
     assert [r["status"] for r in rows] == ["ok", "ok"]

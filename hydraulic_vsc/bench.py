@@ -139,6 +139,22 @@ def plant_only(plant, names=None):
     return min(r.loop_s for r in runs) / (len(runs[0].time) - 1) * 1e6
 
 
+def sweep_scaling(build_dir, out):
+    """{worker processes: wall [s]} of 8 runs of the 4 s design-constant sweep, one worker against all cores."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from . import sweep
+    vary = {"controller.K_sigma": [500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0]}
+    walls = {}
+    for workers in sorted({1, os.cpu_count() or 1}):
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            t = time.perf_counter()
+            sweep.run("design-constant", vary=vary, out_dir=Path(out) / f"w{workers}", build_dir=build_dir,
+                      executor=pool)
+            walls[workers] = time.perf_counter() - t
+    return walls
+
+
 def run(build_dir="build"):
     """Measure everything and return the report's lines."""
     builder.ensure_built(build_dir)
@@ -153,6 +169,7 @@ def run(build_dir="build"):
         plant_us, law_us = module_costs(res["plant.u"][:-1])
         ours_alone = plant_only(builder.fmu_path("HydraulicActuator", build_dir))
         c_alone = plant_only(c_plant, names={"plant": {"u": "valve_cmd"}})
+        scaling = sweep_scaling(build_dir, tmp)
     per_step = loop / n * 1e6
     lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
               f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 50x), "
@@ -169,6 +186,9 @@ def run(build_dir="build"):
     lines += ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
               f"  project's plant FMU {ours_alone:.0f} us per step, C plant FMU {c_alone:.0f} us per step: "
               f"ratio {ours_alone / c_alone:.1f} (target <= 2)", ""]
+    one, many = scaling[1], scaling[max(scaling)]
+    lines += [f"sweep of 8 runs of 4 s (design-constant): {one:.1f} s with 1 worker process, {many:.1f} s with "
+              f"{max(scaling)}: speed-up {one / many:.2f} on {max(scaling)} cores", ""]
     lines += ["integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
               "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
     for name, err, us in integrators():

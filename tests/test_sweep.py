@@ -193,3 +193,15 @@ def test_a_sweep_runs_on_a_dask_cluster(tmp_path, fmu_dir):
     for a, b in zip(local, rows):
         assert {k: a[k] for k in metrics.NAMES} == {k: b[k] for k in metrics.NAMES}
     assert (tmp_path / "dask" / "runs" / "run-001.csv").is_file()
+
+
+def test_runs_do_not_depend_on_their_order(tmp_path, fmu_dir):
+    """In one process the FMUs are unzipped once and instantiated afresh for every run: the same settings
+    give the same numbers whichever runs came before."""
+    forward, _ = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 3000.0]}, out_dir=tmp_path / "f",
+                           build_dir=fmu_dir, workers=1)
+    backward, _ = sweep.run(short(), vary={"controller.K_sigma": [3000.0, 1500.0]}, out_dir=tmp_path / "b",
+                            build_dir=fmu_dir, workers=1)
+    for a, b in zip(forward, reversed(backward)):
+        assert np.array_equal(api.read_csv(tmp_path / "f" / a["file"])["plant.F"],
+                              api.read_csv(tmp_path / "b" / b["file"])["plant.F"])

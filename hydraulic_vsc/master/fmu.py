@@ -1,4 +1,5 @@
 """One FMI 2.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
+import atexit
 import math
 import shutil
 import tempfile
@@ -85,6 +86,27 @@ def _callbacks():
     return _CALLBACKS[0]
 
 
+_EXTRACTED = {}   # (path, size, mtime) -> the folder an FMU was unzipped to in this process
+
+
+def _extracted(path, md):
+    """The folder `path` is unzipped to, once per process and version of the file: runs of a sweep in one
+    worker then instantiate afresh without unzipping again (an FMU that may be instantiated only once per
+    process gets a folder of its own each time). The folders go when the process exits."""
+    from fmpy import extract
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    once = getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False)
+    if key not in _EXTRACTED or once:
+        folder = tempfile.mkdtemp(prefix=f"hvsc_{path.stem}_")
+        atexit.register(shutil.rmtree, folder, True)
+        extract(str(path), folder)
+        if once:
+            return folder
+        _EXTRACTED[key] = folder
+    return _EXTRACTED[key]
+
+
 class FMU:
     """A loaded, not yet instantiated FMU. `path` is the .fmu file; `instance` the instance name.
 
@@ -166,10 +188,7 @@ class FMU:
             print(f"[{self.instance}] {label}: {message}", flush=True)
 
     def instantiate(self, start_time, stop_time):
-        from fmpy import extract
-
-        self._unzipped = tempfile.mkdtemp(prefix=f"hvsc_{self.instance}_")
-        extract(str(self.path), self._unzipped)
+        self._unzipped = _extracted(self.path, self.md)
         _INSTANCES[self.instance] = self
         self._start, self._stop = start_time, stop_time
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
@@ -321,6 +340,4 @@ class FMU:
                 self._slave = None
         if _INSTANCES.get(self.instance) is self:
             del _INSTANCES[self.instance]
-        if self._unzipped:
-            shutil.rmtree(self._unzipped, ignore_errors=True)
-            self._unzipped = None
+        self._unzipped = None   # the folder stays for the next instance of this FMU (see _extracted)

@@ -48,7 +48,7 @@ def test_proposition_2_rate_form_gives_sigma_dot_minus_gamma(law, extra, sigma, 
     """With a static valve (x_sp = k_sp u), the plant's own dF/dt under eq (22) is -gamma(sigma)."""
     c = ControllerParameters(reaching_law=law, K_sigma=2000.0, u_max=1e9, **extra)
     P = PlantParameters(dp_lam=1e-9)   # the controller assumes the unregularised orifice law
-    p_i, p_o, F_d = 10e6, 8e6, 1000.0
+    p_i, p_o = 10e6, 8e6
     F = P.A_i * p_i - P.A_o * p_o
     cmd = control(c, F=F, F_d=F + sigma, v=v, p_i=p_i, p_o=p_o)
     _, _, dp_i, dp_o, _ = derivatives(P, (0.0, v, p_i, p_o, P.k_sp * cmd.u), cmd.u, valve_dynamics=False)

@@ -9,7 +9,6 @@ import pytest
 from hydraulic_vsc import api
 
 libcosimpy = pytest.importorskip("libcosimpy")
-from libcosimpy.CosimEnums import CosimVariableType  # noqa: E402
 from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
 from libcosimpy.CosimManipulator import CosimManipulator  # noqa: E402
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402

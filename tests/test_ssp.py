@@ -1,5 +1,4 @@
 """SSP 1.0 export: the archive runs in our master, in libcosim and in fmpy's SSP runner, with one answer."""
-import json
 import subprocess
 import sys
 import zipfile

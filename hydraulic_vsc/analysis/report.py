@@ -510,7 +510,7 @@ def prototype_section(run, facts):
 
 def summary(facts):
     out = ["## Summary"]
-    out += [f"- Theory check (static valve, shrinking step): " + "; ".join(facts.get("theory", [])) + "."]
+    out += ["- Theory check (static valve, shrinking step): " + "; ".join(facts.get("theory", [])) + "."]
     for form in ("printed", "rate"):
         tally = facts.get(form, {})
         out.append(f"- The paper's statements with the {form} gains: " +

@@ -17,8 +17,8 @@ from .files import atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed", "Results",
-           "Scenario"]
+__all__ = ["load_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed",
+           "Results", "Scenario"]
 
 
 def resolve_fmus(scenario, swap=None, build_dir="build"):
@@ -95,12 +95,15 @@ def merge_names(*maps):
 
 
 def write_csv(results: Results, path):
-    """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically."""
+    """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically. The rows of a run
+    that stopped early end with a comment line '# incomplete: REASON' (numpy's loadtxt and read_csv skip it)."""
     data = np.column_stack([results.time] + list(results.columns.values()))
     with atomic_open(path, newline="") as f:
         writer = csv.writer(f)
         writer.writerow(results.names())
         writer.writerows(data.tolist())
+        if not results.complete:
+            f.write(f"# incomplete: {' '.join((results.error or 'stopped early').split())}\n")
     return Path(path)
 
 

@@ -3,8 +3,10 @@
 Exit status: 0 done, 1 the run failed part-way (the rows computed so far are written), 2 bad input.
 """
 import argparse
+import atexit
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -12,7 +14,7 @@ from pathlib import Path
 from . import api, build as builder, sweep
 from .analysis import metrics, plots
 from .files import atomic_open
-from .master import COUPLINGS, FMU, CosimError, RunFailed
+from .master import COUPLINGS, FMU, CosimError, Interrupted, RunFailed, request_stop
 
 
 class _Parser(argparse.ArgumentParser):
@@ -222,22 +224,27 @@ def _progress(done, total, row):
           end=end, file=sys.stderr, flush=True)
 
 
-def dask_executor(address):
+def dask_client(address):
     try:
         from distributed import Client
     except ImportError:
         raise CosimError("--dask needs dask's distributed package: pip install 'hydraulic-vsc[dask]'") from None
     try:
-        return Client(address, timeout=10).get_executor()
+        return Client(address, timeout=10)
     except (OSError, TimeoutError, ValueError) as e:
         raise CosimError(f"cannot reach the Dask scheduler at {address}: {e}") from None
 
 
 def cmd_sweep(args):
-    rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
-                            names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
-                            out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
-                            progress=_progress, executor=dask_executor(args.dask) if args.dask else None)
+    client = dask_client(args.dask) if args.dask else None
+    try:
+        rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
+                                names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
+                                out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
+                                progress=_progress, executor=client.get_executor() if client else None)
+    finally:
+        if client:
+            client.close()
     failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
@@ -309,12 +316,29 @@ def cmd_info(args):
                   f"{v.description or ''}")
 
 
+def _stop(signum, frame):
+    """SIGTERM and the first Ctrl-C end a run after the current exchange: the rows so far are written,
+    marked incomplete. A second one interrupts at once."""
+    if _stop.requested:
+        raise KeyboardInterrupt
+    _stop.requested = True
+    request_stop()
+
+
+_stop.requested = False
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _stop)
     try:
         {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
          "export-ssp": cmd_export_ssp, "validate": cmd_validate, "bench": cmd_bench,
          "info": cmd_info}[args.command](args)
+    except Interrupted as e:
+        print(f"hydraulic-vsc: {e}", file=sys.stderr)
+        return 130
     except RunFailed as e:
         print(f"hydraulic-vsc: run failed: {e}", file=sys.stderr)
         return 1
@@ -336,6 +360,7 @@ def entry():
     FMUs built without it, or another tool's pythonfmu FMUs, do not. Everything the command writes is
     written and closed by this point."""
     code = main()
+    atexit._run_exitfuncs()   # Python's own exit handlers (the unzipped FMUs' folders go), not the C teardown
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)

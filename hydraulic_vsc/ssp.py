@@ -85,12 +85,13 @@ def export(scenario, fmus, source, out, parameters=None):
                                                              "generationTool": "hydraulic-vsc"})
     system = ET.SubElement(root, _q("ssd:System"), {"name": "system", "description": scenario.description})
     elements = ET.SubElement(system, _q("ssd:Elements"))
-    sources = {}
+    sources, by_file = {}, {}   # instance -> archive member; one member per FMU file, shared by its instances
     for inst, fmu in loaded.items():
-        source = f"resources/{Path(fmus[inst]).name}"
-        if source in sources.values() and sources.get(inst) != source:
-            source = f"resources/{inst}_{Path(fmus[inst]).name}"
-        sources[inst] = source
+        key = str(Path(fmus[inst]).resolve())
+        if key not in by_file:
+            name = f"resources/{Path(fmus[inst]).name}"
+            by_file[key] = name if name not in by_file.values() else f"resources/{inst}_{Path(fmus[inst]).name}"
+        source = sources[inst] = by_file[key]
         comp = ET.SubElement(elements, _q("ssd:Component"), {"name": inst, "source": source,
                                                              "type": "application/x-fmu-sharedlibrary"})
         connectors = ET.SubElement(comp, _q("ssd:Connectors"))
@@ -128,8 +129,8 @@ def export(scenario, fmus, source, out, parameters=None):
     with atomic_open(out, "wb") as f:
         with zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ET.tostring(root, xml_declaration=True, encoding="UTF-8"))
-            for inst, source in sources.items():
-                z.write(fmus[inst], source)
+            for file, source in by_file.items():
+                z.write(file, source)
     return Path(out)
 
 
@@ -152,6 +153,13 @@ def _extract(path):
 
 def load(path):
     """A Scenario from an SSP archive (SystemStructure.ssd and resources/)."""
+    try:
+        return _load(path)
+    except (ValueError, TypeError, AttributeError, KeyError, zipfile.BadZipFile, OSError) as e:
+        raise CosimError(f"{path} is not a valid SSP archive ({' '.join(str(e).split())})") from None
+
+
+def _load(path):
     folder = _extract(path)
     try:
         root = ET.parse(folder / "SystemStructure.ssd").getroot()
@@ -162,6 +170,8 @@ def load(path):
         raise CosimError(f"{path}: SystemStructure.ssd has no ssd:System")
     note = system.find(f"ssd:Annotations/ssc:Annotation[@type='{ANNOTATION}']/hvsc:Scenario", {**NS, "hvsc": HVSC})
     extra = json.loads(note.text) if note is not None and note.text else {}
+    if not isinstance(extra, dict):
+        raise ValueError(f"its {ANNOTATION} annotation is not a JSON object")
     names = extra.get("names", {})
     system_name = {inst: {fmu: mine for mine, fmu in m.items()} for inst, m in names.items()}
     fmus, parameters = {}, {}

@@ -16,12 +16,13 @@ import math
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from . import api
 from .analysis import metrics
 from .files import atomic_open
-from .master import COUPLINGS, CoSimulation, CosimError, RunFailed
+from .master import COUPLINGS, CoSimulation, CosimError, Interrupted, RunFailed, check_time_grid, stop_requested
 from .scenario import Scenario
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
@@ -42,6 +43,8 @@ def draws(distributions, n, seed):
     rng = np.random.default_rng(seed)
     columns = {}
     for name, spec in distributions.items():
+        if "." not in name:
+            raise CosimError(f"distribution '{name}': name a parameter as INSTANCE.NAME, e.g. plant.beta")
         kind = spec.get("type") if isinstance(spec, dict) else None
         if kind not in DISTRIBUTIONS or set(spec) != {"type", *DISTRIBUTIONS[kind]}:
             raise CosimError(f"distribution of {name}: give type normal (mean, std) or uniform (low, high), "
@@ -109,6 +112,8 @@ def _run_point(task):
     results = None
     try:
         results = api.run(scenario, set={**parameters, **settings}, swap=fmus, **options)
+    except Interrupted:   # Ctrl-C stops the sweep, not just this run
+        raise
     except RunFailed as e:
         results, row["status"], row["error"] = e.results, "failed", str(e)
     except CosimError as e:
@@ -140,7 +145,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                              connections=api.scaled(sc.connections, scale))
     parameters = {**sc.parameters, **(set or {})}
     for point in points:   # bad names and values fail here, in one line, before any run starts
-        settings, _ = split_point(point)
+        settings, options = split_point(point)
+        check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
         CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder,
                      names=sc.names)
     out_dir = Path(out_dir)
@@ -158,19 +164,37 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         if progress:
             progress(len(rows), len(tasks), row)
 
-    if executor is not None:
-        for future in as_completed([executor.submit(_run_point, task) for task in tasks]):
+    def collect(pool):
+        futures = [pool.submit(_run_point, task) for task in tasks]
+        for future in as_completed(futures):
             done(future.result())
-    elif workers == 1:
-        for task in tasks:
-            done(_run_point(task))
-    else:
-        # spawn, not fork: a forked child would inherit the parent's loaded FMUs and fmpy's logger state
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for future in as_completed([pool.submit(_run_point, task) for task in tasks]):
-                done(future.result())
+            if stop_requested():   # Ctrl-C or SIGTERM (see the CLI): no new runs, the table of those done
+                for f in futures:
+                    f.cancel()
+                break
+
+    try:
+        if executor is not None:
+            collect(executor)
+        elif workers == 1:
+            for task in tasks:
+                done(_run_point(task))
+        else:
+            # spawn, not fork: a forked child would inherit the parent's loaded FMUs and fmpy's logger state
+            with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+                collect(pool)
+    except Interrupted:
+        pass
+    except BrokenProcessPool as e:   # a worker died (an FMU crashed the process): keep the table of those done
+        rows.sort(key=lambda r: r["run"])
+        table = write_table(rows, list(points[0]), out_dir / TABLE)
+        raise RunFailed(f"a worker process died ({e}); {len(rows)} of {len(tasks)} runs done, table {table}",
+                        None) from None
     rows.sort(key=lambda r: r["run"])
-    return rows, write_table(rows, list(points[0]), out_dir / TABLE)
+    table = write_table(rows, list(points[0]), out_dir / TABLE)
+    if len(rows) < len(tasks):
+        raise Interrupted(f"interrupted after {len(rows)} of {len(tasks)} runs; their table is {table}", None)
+    return rows, table
 
 
 def write_table(rows, axes, path):
@@ -215,6 +239,8 @@ def plot(table, path, title=""):
     from .analysis import plots
     table = Path(table)
     rows = read_table(table)
+    if not rows or not {"status", "file"} <= set(rows[0]):
+        raise CosimError(f"{table} is not a sweep table of this tool (columns run, ..., status, ..., file)")
     axes = axes_of(rows)
     runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if r["status"] == "ok"]
     if not runs:

@@ -1,5 +1,6 @@
 """The command line as a user runs it: real processes, real files."""
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -91,3 +92,46 @@ def test_build_and_info(tmp_path):
                                    text=True, cwd=tmp_path)
             out = check.stdout + check.stderr
             assert "No semantic error" in out and "compliant with FMI-2.0" in out and "ERROR" not in out, out
+
+
+def test_sigterm_keeps_the_rows_so_far_marked_incomplete(tmp_path, fmu_dir):
+    """A run stopped by SIGTERM writes the rows computed so far under the final name, ending with a
+    '# incomplete' line, and exits with 130; nothing is left under a temporary name."""
+    import signal
+    import time
+    proc = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(fmu_dir),
+                             "--stop-time", "600", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(3.0)   # imports and FMU loading take about 0.4 s; then about 20 s of simulated time a second
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted after t =" in err and "(incomplete)" in err
+    text = (tmp_path / "r.csv").read_text()
+    assert text.rstrip().splitlines()[-1] == "# incomplete: interrupted"
+    partial = api.read_csv(tmp_path / "r.csv")
+    assert 100 < len(partial.time) < 200_000 and np.all(np.diff(partial.time) > 0)
+    assert not list(tmp_path.glob(".*partial"))
+
+
+def test_a_run_leaves_no_temporary_folders(tmp_path, fmu_dir):
+    """The FMUs are unzipped into the temporary folder and removed at exit, though the CLI ends with os._exit."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(fmu_dir),
+                           "--stop-time", "0.3", "--out", "r.csv"], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, "TMPDIR": str(scratch)}, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert list(scratch.iterdir()) == []
+
+
+def test_plots_without_a_reference_step_and_of_foreign_files(tmp_path, fmu_dir):
+    done = cli("run", "--build-dir", str(fmu_dir), "--stop-time", "1", "--out", "r.csv", "--plot", "p.png",
+               cwd=tmp_path)
+    assert done.returncode == 0 and (tmp_path / "p.png").is_file() and "no metrics" in done.stderr
+    (tmp_path / "other.csv").write_text("time,plant.F\n0,0\n1,1\n")
+    bad = cli("plot", "other.csv", cwd=tmp_path)
+    assert bad.returncode == 2 and "needs the column controller.F_d" in bad.stderr and "Traceback" not in bad.stderr
+    (tmp_path / "table.csv").write_text("a,b\n1,2\n")
+    bad = cli("plot", "table.csv", cwd=tmp_path)
+    assert bad.returncode == 2 and "is not a sweep table" in bad.stderr

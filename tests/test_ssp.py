@@ -140,3 +140,18 @@ def test_validate_reports_each_fmu_and_the_system(archive, c_plant, tmp_path, fm
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "validate", str(broken)], capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 1 and "plant.x [m] -> controller.F [N]: the units differ" in done.stdout
+
+
+@pytest.mark.parametrize("old, new", [
+    (b'"coupling": "gauss-seidel"', b'"coupling": '),                              # the annotation is not JSON
+    (b'stopTime="0.9"', b'stopTime="soon"'),
+])
+def test_a_damaged_archive_is_one_line_of_error(archive, tmp_path, fmu_dir, old, new):
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(archive) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            dst.writestr(item, data.replace(old, new) if item == "SystemStructure.ssd" else data)
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(bad), "--build-dir", str(fmu_dir)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 2 and "is not a valid SSP archive" in done.stderr and "Traceback" not in done.stderr

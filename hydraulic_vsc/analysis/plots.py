@@ -3,6 +3,7 @@ control components u_c, u_n, u of one run (Figs. 3, 5, 7). matplotlib is importe
 from pathlib import Path
 
 from ..files import atomic_open
+from ..master import CosimError
 from .metrics import SIGNALS, force_column, step_index
 
 STYLES = ("-", "--", "-.", ":")     # the paper's solid, dashed, dash-dotted lines
@@ -17,9 +18,15 @@ def _pyplot():
 
 
 def _window(results):
-    """Index from which a figure shows a run: LEAD seconds before the reference step."""
+    """Index from which a figure shows a run: LEAD seconds before the reference step, if it has one."""
+    if SIGNALS["F_d"] not in results.columns:
+        raise CosimError(f"a figure needs the column {SIGNALS['F_d']} (and the force, plant.F or controller.F)")
+    force_column(results)   # a one-line error if there is no force in N
     t = results.time
-    t_start = t[step_index(results[SIGNALS["F_d"]])] - LEAD
+    try:
+        t_start = t[step_index(results[SIGNALS["F_d"]])] - LEAD
+    except CosimError:   # no reference step: the whole run
+        return 0
     return int((t < t_start).sum())
 
 

@@ -16,6 +16,7 @@ Row k of the results holds the values exchanged at t_k: each input as set for th
 each output as read for that exchange.
 """
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable, NamedTuple
@@ -46,6 +47,23 @@ class RunFailed(CosimError):
     def __init__(self, message, results):
         super().__init__(message)
         self.results = results
+
+
+class Interrupted(RunFailed):
+    """The run was interrupted (KeyboardInterrupt or request_stop); `results` holds the rows computed so far."""
+
+
+_STOP = threading.Event()
+
+
+def request_stop():
+    """Ask the running loop to stop after the exchange it is in (from a signal handler: a KeyboardInterrupt
+    raised inside an FMU's Python code would turn into fmi2Fatal instead)."""
+    _STOP.set()
+
+
+def stop_requested():
+    return _STOP.is_set()
 
 
 @dataclass
@@ -223,6 +241,7 @@ class CoSimulation:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
         n = check_time_grid(step, start_time, stop_time)
         order = self.feedthrough_order() if coupling == "gauss-seidel" else list(self.fmus)
+        _STOP.clear()
         try:
             return self._run(order, n, step, start_time, stop_time, coupling, real_time)
         finally:
@@ -284,6 +303,8 @@ class CoSimulation:
             overruns, worst = 0, 0.0
             for k in range(n + 1):
                 t = t0 + k * h
+                if _STOP.is_set():
+                    raise KeyboardInterrupt
                 if real_time:
                     late = time.perf_counter() - (started + k * h)
                     if late < 0:
@@ -309,6 +330,10 @@ class CoSimulation:
         except CosimError as e:
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
+        except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
+            last = f" after t = {times[recorded - 1]:.6g} s" if recorded else ""
+            raise Interrupted(f"interrupted{last}", self._results(times[:recorded], rows[:recorded], columns,
+                                                                  False, "interrupted")) from None
         results = self._results(times, rows, columns, True, "")
         results.loop_s = time.perf_counter() - started
         results.overruns, results.worst_late_s = overruns, worst

@@ -128,6 +128,7 @@ def parser():
     w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
                                                      "(pip install 'hydraulic-vsc[dask]')")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
+    w.add_argument("--resume", action="store_true", help="skip the runs OUT_DIR/table.csv already has as done")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
 
@@ -241,7 +242,8 @@ def cmd_sweep(args):
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
                                 names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
                                 out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
-                                progress=_progress, executor=client.get_executor() if client else None)
+                                progress=_progress, executor=client.get_executor() if client else None,
+                                resume=args.resume)
     finally:
         if client:
             client.close()

@@ -131,12 +131,13 @@ def _run_point(task):
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
-        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None):
+        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
     executor: a concurrent.futures-style executor to run on instead (e.g. a Dask client's
     get_executor()); its workers need this project installed and the FMUs and out_dir at the same paths.
+    resume: keep the runs that out_dir's table already records as done (same settings, status ok).
     """
     sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
@@ -154,15 +155,17 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
+    kept = _done_before(out_dir, points) if resume else {}
     tasks = [(i, sc, parameters, point, fmus, out_dir / RUNS / f"run-{i:03d}.csv", window)
-             for i, point in enumerate(points)]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
-    rows = []
+             for i, point in enumerate(points) if i not in kept]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks) or 1))
+    rows = list(kept.values())
+    total = len(points)
 
     def done(row):
         rows.append(row)
         if progress:
-            progress(len(rows), len(tasks), row)
+            progress(len(rows), total, row)
 
     def collect(pool):
         futures = [pool.submit(_run_point, task) for task in tasks]
@@ -192,9 +195,28 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                         None) from None
     rows.sort(key=lambda r: r["run"])
     table = write_table(rows, list(points[0]), out_dir / TABLE)
-    if len(rows) < len(tasks):
-        raise Interrupted(f"interrupted after {len(rows)} of {len(tasks)} runs; their table is {table}", None)
+    if len(rows) < total:
+        raise Interrupted(f"interrupted after {len(rows)} of {total} runs; their table is {table} "
+                          f"(sweep --resume goes on)", None)
     return rows, table
+
+
+def _done_before(out_dir, points):
+    """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
+    same settings at the same index and its result file present."""
+    path = out_dir / TABLE
+    if not path.is_file():
+        return {}
+    kept = {}
+    for row in read_table(path):
+        i = row.get("run")
+        if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
+            continue
+        i, point = int(i), points[int(i)]
+        same = all(str(row.get(k)) == str(v) or row.get(k) == v for k, v in point.items())
+        if same and row.get("status") == "ok" and row.get("file") and (out_dir / row["file"]).is_file():
+            kept[i] = {**row, "run": i, **point}
+    return kept
 
 
 def write_table(rows, axes, path):

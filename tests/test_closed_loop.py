@@ -75,3 +75,17 @@ def test_velocity_lead_removes_the_sampling_lag_on_the_design_model(fmu_dir):
                                               "controller.phi": 100.0}, build_dir=fmu_dir))
     assert plain["overshoot_pct"] > 10 and plain["reaching_time_s"] > 0.75
     assert led["overshoot_pct"] < 5 and led["reaching_time_s"] < 0.6 and led["steady_state_error_N"] < 10
+
+
+def test_the_same_scenario_gives_bit_identical_results_in_this_and_a_fresh_process(fmu_dir, tmp_path):
+    import subprocess
+    import sys
+    a = api.run(stop_time=6.0, build_dir=fmu_dir)
+    b = api.run(stop_time=6.0, build_dir=fmu_dir)
+    out = tmp_path / "fresh.csv"
+    subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(fmu_dir), "--stop-time", "6",
+                    "--out", str(out)], check=True, capture_output=True, timeout=120)
+    c = api.read_csv(out)   # the CSV holds repr precision: a float read back is the float written
+    for name in a.columns:
+        assert np.array_equal(a[name], b[name]) and np.array_equal(a[name], c[name]), name
+    assert np.ptp(a["plant.F"]) > 100

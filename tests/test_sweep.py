@@ -229,3 +229,20 @@ def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):
     with pytest.raises(CosimError, match="step must be > 0"):
         sweep.run(short(), vary={"step": [0.003, 0.0]}, out_dir=tmp_path, build_dir=fmu_dir, workers=1)
     assert not (tmp_path / sweep.RUNS).exists()
+
+
+def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
+    vary = {"controller.K_sigma": [1500.0, 2000.0, 3000.0]}
+    first, table = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 2000.0]}, out_dir=tmp_path,
+                             build_dir=fmu_dir, workers=1)
+    stamp = (tmp_path / first[0]["file"]).stat().st_mtime_ns
+    ran = []
+    rows, _ = sweep.run(short(), vary=vary, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+                        progress=lambda done, total, row: ran.append((done, total)))
+    assert ran == [(3, 3)]   # only the missing third run
+    assert (tmp_path / first[0]["file"]).stat().st_mtime_ns == stamp
+    assert [r["controller.K_sigma"] for r in rows] == [1500.0, 2000.0, 3000.0]
+    assert rows[0]["reaching_time_s"] == pytest.approx(first[0]["reaching_time_s"], rel=1e-12)
+    again, _ = sweep.run(short(), vary={"controller.K_sigma": [2500.0, 2000.0, 3000.0]}, out_dir=tmp_path,
+                         build_dir=fmu_dir, workers=1, resume=True)
+    assert again[0]["controller.K_sigma"] == 2500.0 and again[0]["reaching_time_s"] != rows[0]["reaching_time_s"]

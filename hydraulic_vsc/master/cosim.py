@@ -57,8 +57,8 @@ _STOP = threading.Event()
 
 
 def request_stop():
-    """Ask the running loop to stop after the exchange it is in (from a signal handler: a KeyboardInterrupt
-    raised inside an FMU's Python code would turn into fmi2Fatal instead)."""
+    """Ask the running loop (or the next one to start) to stop after the exchange it is in, from a signal
+    handler: a KeyboardInterrupt raised inside an FMU's Python code would turn into fmi2Fatal instead."""
     _STOP.set()
 
 
@@ -241,7 +241,6 @@ class CoSimulation:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
         n = check_time_grid(step, start_time, stop_time)
         order = self.feedthrough_order() if coupling == "gauss-seidel" else list(self.fmus)
-        _STOP.clear()
         try:
             return self._run(order, n, step, start_time, stop_time, coupling, real_time)
         finally:
@@ -304,6 +303,7 @@ class CoSimulation:
             for k in range(n + 1):
                 t = t0 + k * h
                 if _STOP.is_set():
+                    _STOP.clear()   # consumed: this run stops, a later one in the process runs
                     raise KeyboardInterrupt
                 if real_time:
                     late = time.perf_counter() - (started + k * h)

@@ -47,20 +47,26 @@ def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True):
     """dy/dt as a function of the state alone, for the command u held: eqs (1), (4), (5), (6).
 
     The parameters are bound once, as locals, because the integrator calls this about fifteen times
-    per 3 ms exchange step. With valve_dynamics False the spool follows the command at once
+    per 3 ms exchange step. A chamber at the cavitation pressure p_cav does not fall further: its
+    pressure derivative is cut to zero (the vapour volume that would form is not modelled). With valve_dynamics False the spool follows the command at once
     (x_sp = k_sp u is set by the caller) and its derivative is zero.
     """
     g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
     A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a, p.p_s, p.p_e, p.dp_lam
-    c_i, c_o, spool, tau = p.beta / p.V_i, p.beta / p.V_o, p.k_sp * u, p.tau
+    c_i, c_o, spool, tau, p_cav = p.beta / p.V_i, p.beta / p.V_o, p.k_sp * u, p.tau, p.p_cav
 
     def rhs(y):
         x, v, p_i, p_o, x_sp = y
         q_i, q_o = _orifices(g, x_sp, p_i, p_o, p_s, p_e, dp_lam)
+        dp_i, dp_o = c_i * (q_i - A_i * v), c_o * (-q_o + A_o * v)
+        if p_i <= p_cav and dp_i < 0.0:   # cavitation: a chamber stretched at p_cav holds its pressure
+            dp_i = 0.0
+        if p_o <= p_cav and dp_o < 0.0:
+            dp_o = 0.0
         return (v,
                 ((A_i * p_i - A_o * p_o) - d * v - k_e * (x - x_e)) / m_a,
-                c_i * (q_i - A_i * v),
-                c_o * (-q_o + A_o * v),
+                dp_i,
+                dp_o,
                 (spool - x_sp) / tau if valve_dynamics else 0.0)
     return rhs
 

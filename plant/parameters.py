@@ -28,7 +28,9 @@ class PlantParameters:
     k_e: float = _p(75e3, "N/m", "environment (load spring) stiffness", min=0.0)
     x_e: float = _p(0.0, "m", "location of the environment")
     p_s: float = _p(2650 * PSI, "Pa", "supply pressure (2650 psi)", min=0.0, positive=True)
-    p_e: float = _p(0.0, "Pa", "return (exhaust) pressure", min=0.0)
+    p_e: float = _p(0.0, "Pa", "return (exhaust) pressure; pressures are gauge, 0 is atmospheric", min=0.0)
+    p_cav: float = _p(-1e5, "Pa", "cavitation pressure (gauge, about vacuum): a chamber's pressure does not "
+                      "fall below it; the oil's vapour volume is not modelled", max=0.0)
     dp_lam: float = _p(1e4, "Pa", "pressure drop below which the orifice law is regularised to a laminar "
                        "(linear) one, so that the flow stays smooth where sqrt(dp) has infinite slope",
                        min=0.0, positive=True)
@@ -38,3 +40,5 @@ class PlantParameters:
         check_fields(self)
         if self.p_e >= self.p_s:
             raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")
+        if self.p_cav >= self.p_e:
+            raise ValueError(f"p_cav must be below p_e (got p_cav={self.p_cav!r}, p_e={self.p_e!r})")

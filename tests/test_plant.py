@@ -100,3 +100,32 @@ def test_the_benchmarks_rk4_design_meets_the_bar_with_12_substeps():
     ref = accuracy.reference(us, 0.003, True)
     assert accuracy.errors(bench.rk4_model(12)(us, 0.003, True), ref, True).max() < 1e-3
     assert accuracy.errors(bench.rk4_model(3)(us, 0.003, True), ref, True).max() > 1e-3
+
+
+def test_a_stretched_chamber_cavitates_instead_of_going_below_vacuum():
+    """The piston moving at 1 m/s against a closed valve stretches a chamber: without the floor its gauge
+    pressure falls to about -1.4 MPa, below vacuum; with p_cav = -0.1 MPa it stops there (within the
+    integrator's overshoot of one substep, measured 1.4 kPa)."""
+    def lowest(p_cav):
+        m = HydraulicActuator(PlantParameters(p_cav=p_cav), v0=1.0, valve_dynamics=False)
+        m.set_command(0.0)
+        low = math.inf
+        for _ in range(3000):
+            m.advance(1e-4)
+            low = min(low, m.outputs["p_i"], m.outputs["p_o"])
+        return low
+    assert lowest(-1e12) < -1e6
+    assert -1e5 - 3e3 < lowest(-1e5) < 0
+
+
+@pytest.mark.parametrize("u", [10.0, -10.0])
+@pytest.mark.parametrize("valve_dynamics", [True, False])
+def test_saturation_for_seconds_stays_finite_and_physical(u, valve_dynamics):
+    m = HydraulicActuator(P, valve_dynamics=valve_dynamics)
+    m.set_command(u)
+    for _ in range(1000):   # 3 s at the valve's end stop
+        m.advance(0.003)
+        o = m.outputs
+        assert all(math.isfinite(v) for v in o.values())
+        assert P.p_cav - 3e3 < min(o["p_i"], o["p_o"]) and max(o["p_i"], o["p_o"]) < 1.01 * P.p_s
+    assert abs(o["F"] - P.k_e * o["x"]) < 0.01 * abs(o["F"])   # at rest against the spring

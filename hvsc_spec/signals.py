@@ -28,7 +28,7 @@ _KEYS = {
 
 def make_signal(spec, name, folder=Path(".")):
     """A function t -> value from a signal spec; ValueError names `name` and what is wrong."""
-    if not isinstance(spec, dict) or spec.get("type") not in _KEYS:
+    if not isinstance(spec, dict) or not isinstance(spec.get("type"), str) or spec["type"] not in _KEYS:
         raise ValueError(f"signal {name}: needs a 'type' of {', '.join(_KEYS)} (got {spec!r})")
     kind = spec["type"]
     unknown = set(spec) - set(_KEYS[kind]) - {"type"}
@@ -39,7 +39,10 @@ def make_signal(spec, name, folder=Path(".")):
         value = spec.get(key, default)
         if value is None:
             raise ValueError(f"signal {name}: a {kind} needs '{key}'")
-        if key not in ("file", "interpolation"):
+        if key in ("file", "interpolation"):
+            if not isinstance(value, str):
+                raise ValueError(f"signal {name}: '{key}' must be a string (got {value!r})")
+        else:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"signal {name}: '{key}' must be a finite number (got {value!r})")
             value = float(value)

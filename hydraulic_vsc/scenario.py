@@ -22,7 +22,7 @@ BASELINE = "baseline"
 @dataclass
 class Scenario:
     fmus: dict
-    connections: list
+    connections: list = field(default_factory=list)
     signals: dict = field(default_factory=dict)
     parameters: dict = field(default_factory=dict)
     step: float = 0.003

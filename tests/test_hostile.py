@@ -3,7 +3,6 @@ passed, or give a CosimError with a message; never another exception, never a Na
 import json
 import math
 
-import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from hydraulic_vsc import api, sweep

@@ -7,6 +7,10 @@ from hvsc_plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
 from hvsc_plant_slot import PlantSlot
 
 
+# The parameters a fault may change during a run (supply pressure drop, stiffness change, entrained air...)
+TUNABLE = ("p_s", "p_e", "k_e", "x_e", "beta", "d", "tau", "C_d")
+
+
 class HydraulicActuator(PlantSlot, DescribedSlave):
     description = DESCRIPTION
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
@@ -23,7 +27,7 @@ class HydraulicActuator(PlantSlot, DescribedSlave):
         for name, unit, text in OUTPUTS:
             self.declare(name, float, C.output, text, unit=unit, depends=("u",) if name == "x_sp" else (),
                          getter=lambda name=name: self.model.outputs[name])
-        self.declare_parameters(self.params, self._reset)
+        self.declare_parameters(self.params, self._reset, tunable=TUNABLE)
         for name, unit, text in (("x0", "m", "initial piston position"),
                                  ("v0", "m/s", "initial piston velocity"),
                                  ("p_i0", "Pa", "initial inlet chamber pressure (default p_s/2)"),
@@ -44,6 +48,7 @@ class HydraulicActuator(PlantSlot, DescribedSlave):
     def exit_initialization_mode(self):
         self._reset()  # start values may have changed since a get in initialization mode
         self.model
+        self.stepping = True
 
     def do_step(self, current_time, step_size):
         problem = self.advance(current_time, step_size)

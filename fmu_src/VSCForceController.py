@@ -38,7 +38,7 @@ class VSCForceController(DescribedSlave):
                          getter=lambda name=name: getattr(self.command, name))
         self.declare_parameters(self.params, self._invalidate)
 
-    def _invalidate(self):
+    def _invalidate(self, name=None):
         self._command = None
 
     def _set_input(self, name, value):

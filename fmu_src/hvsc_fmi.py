@@ -33,8 +33,9 @@ class DescribedSlave(Fmi2Slave):
         self._depends = {}        # output name -> input names it depends on directly
 
     def declare(self, name, kind, causality, description, unit=None, min=None, max=None,
-                depends=(), getter=None, setter=None, start=None):
-        """Register one variable. kind is float, int or bool; outputs are 'calculated'."""
+                depends=(), getter=None, setter=None, start=None, tunable=False):
+        """Register one variable. kind is float, int or bool; outputs are 'calculated'; a tunable
+        parameter may be set between steps."""
         if causality == Fmi2Causality.output:
             options = dict(variability=Fmi2Variability.discrete if kind is not float
                            else Fmi2Variability.continuous, initial=Fmi2Initial.calculated)
@@ -43,24 +44,27 @@ class DescribedSlave(Fmi2Slave):
             options = dict(variability=Fmi2Variability.discrete if kind is not float
                            else Fmi2Variability.continuous)
         else:
-            options = dict(variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact)
+            options = dict(variability=Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
+                           initial=Fmi2Initial.exact)
         var = _TYPES[kind](name, causality=causality, description=description,
                            getter=getter, setter=setter, start=start, **options)
         self.register_variable(var)
         self._extra[name] = dict(unit=unit, min=min, max=max)
 
-    def declare_parameters(self, table, on_change):
-        """Every field of a parameter dataclass instance `table` becomes a fixed parameter."""
+    def declare_parameters(self, table, on_change, tunable=()):
+        """Every field of a parameter dataclass instance `table` becomes a parameter, fixed unless named in
+        `tunable`; on_change(name) follows every set."""
         for f in fields(table):
             kind = type(f.default)
 
             def setter(value, name=f.name, kind=kind):
                 setattr(table, name, kind(value))
-                on_change()
+                on_change(name)
 
             self.declare(f.name, kind, Fmi2Causality.parameter, f.metadata["description"],
                          unit=f.metadata.get("unit"), min=f.metadata.get("min"), max=f.metadata.get("max"),
-                         getter=lambda name=f.name: getattr(table, name), setter=setter)
+                         getter=lambda name=f.name: getattr(table, name), setter=setter,
+                         tunable=f.name in tunable)
 
     def fail(self, message):
         """Log an error through the FMI logger and raise, which the wrapper reports as fmi2Fatal."""

@@ -6,6 +6,7 @@ from hvsc_plant import HydraulicActuator as Model
 class PlantSlot:
     _model = None
     u = 0.0
+    stepping = False   # set after exitInitializationMode: tunable parameters then retune the live model
 
     def model_arguments(self):
         """(args, kwargs) of the model for the current parameters."""
@@ -15,8 +16,17 @@ class PlantSlot:
         """Report a bad parameter (ValueError) the wrapper's way; must raise."""
         raise error
 
-    def _reset(self):
-        self._model = None
+    def _reset(self, name=None):
+        """A parameter changed: before stepping, the model is built anew; while stepping (a tunable one),
+        the live model keeps its state and takes the new value."""
+        if not (self.stepping and self._model is not None):
+            self._model = None
+            return
+        try:
+            self._model.params.validate()
+        except ValueError as e:
+            self.invalid(e)
+        self._model.set_command(self.u)   # rebuilds the right-hand side with the new value
 
     def _set_command(self, u):
         self.u = u

@@ -54,7 +54,8 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
-                          parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names))
+                          parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
+                          events=sc.events)
     return system.run(step if step is not None else sc.step,
                       stop_time if stop_time is not None else sc.stop_time,
                       sc.start_time, coupling or sc.coupling, real_time)

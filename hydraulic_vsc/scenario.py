@@ -15,7 +15,7 @@ from pathlib import Path
 from .master import COUPLINGS, CosimError
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
-        "coupling", "sweep", "names", "distributions"}
+        "coupling", "sweep", "names", "distributions", "events"}
 BASELINE = "baseline"
 
 
@@ -32,6 +32,7 @@ class Scenario:
     sweep: dict = field(default_factory=dict)   # a grid {axis: [values]} or a list of points [{axis: value}]
     names: dict = field(default_factory=dict)   # {instance: {system name: the FMU's own name}}
     distributions: dict = field(default_factory=dict)   # {"instance.name": {"type": "normal"|"uniform", ...}}
+    events: list = field(default_factory=list)   # [{"time": s, "set": {"instance.name": value}}]: faults
     description: str = ""
     folder: Path = Path(".")
 
@@ -89,7 +90,7 @@ def _parse(data, folder, label):
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
     for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
-                      ("names", dict), ("distributions", dict)):
+                      ("names", dict), ("distributions", dict), ("events", list)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):

@@ -67,6 +67,9 @@ def _typed(parent, var, value=None):
 def export(scenario, fmus, source, out, parameters=None):
     """Write scenario (with its FMUs {instance: path}, and `source` the SignalSource FMU) as an SSP 1.0
     archive at `out`; return the path."""
+    if scenario.events:
+        raise CosimError("a scenario with events cannot be exported: SSP 1.0 has no way to change a parameter "
+                         "during a run")
     parameters = {**scenario.parameters, **(parameters or {})}
     names = scenario.names
     fmus = dict(fmus)

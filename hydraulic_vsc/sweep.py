@@ -149,7 +149,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         settings, options = split_point(point)
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
         CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder,
-                     names=sc.names)
+                     names=sc.names, events=sc.events)
     out_dir = Path(out_dir)
     try:
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)

@@ -33,15 +33,21 @@ def test_baseline_at_3ms_is_bounded_and_moves_towards_the_reference(fmu_dir):
     assert 500 < F[-1] < 2000
 
 
-def direct_loop(h, stop, t_step, controller, valve_dynamics):
+def direct_loop(h, stop, t_step, controller, valve_dynamics, events=()):
     """The gauss-seidel loop written directly on the plant and controller modules, without FMI: sample,
-    command, hold over h. The acceleration estimate for T_lead is the slope of the last two samples of v."""
+    command, hold over h. The acceleration estimate for T_lead is the slope of the last two samples of v.
+    events: [(time, plant parameter, value)], applied to the live plant at the first exchange at or after."""
     from controller import ControllerParameters, Slope, control
     from plant import HydraulicActuator, PlantParameters
     plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
     p, slope = ControllerParameters(**controller), Slope()
     F = []
+    pending = sorted(events)
     for k in range(int(round(stop / h)) + 1):
+        while pending and pending[0][0] <= k * h + 1e-9 * h:
+            _, name, value = pending.pop(0)
+            setattr(plant.params, name, value)
+            plant.set_command(plant.u)
         o = plant.outputs
         c = control(p, o["F"], 1000.0 if k * h >= t_step - 1e-12 else 0.0, o["v"], o["p_i"], o["p_o"],
                     slope.value(o["v"]))
@@ -89,3 +95,29 @@ def test_the_same_scenario_gives_bit_identical_results_in_this_and_a_fresh_proce
     for name in a.columns:
         assert np.array_equal(a[name], b[name]) and np.array_equal(a[name], c[name]), name
     assert np.ptp(a["plant.F"]) > 100
+
+
+def test_a_supply_pressure_drop_as_a_scenario_event(fmu_dir):
+    """p_s falls to 60 % at 0.6 s and comes back at 1.6 s (a fault of the rig): the FMUs in the master give
+    the direct loop's numbers, and the force is the fault-free one until the event."""
+    p_s = 2650 * 6894.757293168
+    sc = api.load_scenario()
+    sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
+    sc.events = [{"time": 0.6, "set": {"plant.p_s": 0.6 * p_s}}, {"time": 1.6, "set": {"plant.p_s": p_s}}]
+    fault = api.run(sc, set={"plant.valve_dynamics": False, "controller.K_sigma": 2000.0}, stop_time=2.4,
+                    build_dir=fmu_dir)
+    F = direct_loop(0.003, 2.4, 0.1, {"K_sigma": 2000.0}, False, [(0.6, "p_s", 0.6 * p_s), (1.6, "p_s", p_s)])
+    assert np.max(np.abs(F - fault["plant.F"])) < 1e-9 * 1000.0
+    sc.events = []
+    clean = api.run(sc, set={"plant.valve_dynamics": False, "controller.K_sigma": 2000.0}, stop_time=2.4,
+                    build_dir=fmu_dir)
+    t = fault.time
+    assert np.array_equal(fault["plant.F"][t <= 0.6], clean["plant.F"][t <= 0.6])
+    assert np.max(np.abs(fault["plant.F"] - clean["plant.F"])) > 1.0
+
+
+def test_an_event_on_a_fixed_parameter_is_refused(fmu_dir):
+    sc = api.load_scenario()
+    sc.events = [{"time": 1.0, "set": {"plant.V_i": 1e-5}}]
+    with pytest.raises(api.CosimError, match="plant.V_i is fixed, not tunable"):
+        api.run(sc, stop_time=2.0, build_dir=fmu_dir)

@@ -144,10 +144,11 @@ class CoSimulation:
     """FMUs by instance name, connections 'a.y' -> 'b.u', signals into inputs and parameter values."""
 
     def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False,
-                 names=None):
+                 names=None, events=()):
         """fmus: {instance: .fmu path}; connections: [source, dest] pairs or {"from", "to", "factor",
         "offset"} (dest = factor * source + offset, for differing units); names: {instance: {system name:
-        the FMU's name}} for FMUs whose variables are named otherwise."""
+        the FMU's name}} for FMUs whose variables are named otherwise; events: [{"time": t, "set":
+        {"instance.name": value}}], tunable parameters set at the first exchange at or after t."""
         names = names or {}
         unknown = set(names) - set(fmus)
         if unknown:
@@ -186,6 +187,23 @@ class CoSimulation:
                 self.signals[dest] = make_signal(spec, dest, folder)
             except ValueError as e:
                 raise CosimError(str(e)) from None
+        self.events = []
+        for event in events or ():
+            if not (isinstance(event, dict) and set(event) == {"time", "set"} and isinstance(event["set"], dict)
+                    and isinstance(event["time"], (int, float)) and not isinstance(event["time"], bool)
+                    and math.isfinite(event["time"])):
+                raise CosimError(f'an event is {{"time": seconds, "set": {{"instance.name": value}}}} (got {event!r})')
+            changes = {}
+            for name, value in event["set"].items():
+                var = self._var(name, ("parameter",))
+                if var.variability != "tunable":
+                    raise CosimError(f"{name} is {var.variability}, not tunable: an event cannot change it")
+                try:
+                    changes[name] = parse_value(value, var)
+                except ValueError as e:
+                    raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
+            self.events.append((float(event["time"]), changes))
+        self.events.sort(key=lambda e: e[0])
         self.parameters = {}
         for name, value in (parameters or {}).items():
             var = self._var(name, ("parameter", "input"))
@@ -300,11 +318,16 @@ class CoSimulation:
 
             started = time.perf_counter()
             overruns, worst = 0, 0.0
+            events = list(self.events)
             for k in range(n + 1):
                 t = t0 + k * h
                 if _STOP.is_set():
                     _STOP.clear()   # consumed: this run stops, a later one in the process runs
                     raise KeyboardInterrupt
+                while events and events[0][0] <= t + 1e-9 * h:
+                    for name, value in events.pop(0)[1].items():
+                        inst, var = split(name)
+                        self.fmus[inst].set([var], [value], time=t)
                 if real_time:
                     late = time.perf_counter() - (started + k * h)
                     if late < 0:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import build as builder
-from .files import atomic_open
+from .files import StreamingCSV, atomic_open
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
@@ -42,13 +42,14 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
 
 
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
-        verbose=False, names=None, scale=None, real_time=False) -> Results:
+        verbose=False, names=None, scale=None, real_time=False, stream_to=None) -> Results:
     """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
 
     set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"};
     names: {"instance": {"system name": "the FMU's name"}} added to the scenario's name maps;
     scale: {"instance.input": factor or (factor, offset)} for the connection into that input;
-    real_time: pace the exchanges to the wall clock and count overruns (see CoSimulation.run).
+    real_time: pace the exchanges to the wall clock and count overruns (see CoSimulation.run);
+    stream_to: a CSV path written as the run goes (files.StreamingCSV), also when the run fails part-way.
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -56,9 +57,22 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
                           parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
                           events=sc.events)
-    return system.run(step if step is not None else sc.step,
-                      stop_time if stop_time is not None else sc.stop_time,
-                      sc.start_time, coupling or sc.coupling, real_time)
+    sink = StreamingCSV(stream_to) if stream_to is not None else None
+    try:
+        results = system.run(step if step is not None else sc.step,
+                             stop_time if stop_time is not None else sc.stop_time,
+                             sc.start_time, coupling or sc.coupling, real_time, sink)
+    except RunFailed as e:
+        if sink is not None:
+            sink.close(False, str(e))
+        raise
+    except BaseException:
+        if sink is not None:
+            sink.discard()
+        raise
+    if sink is not None:
+        sink.close()
+    return results
 
 
 def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):

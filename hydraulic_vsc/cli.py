@@ -176,15 +176,14 @@ def cmd_run(args):
     try:
         results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), names=_names(args),
                           scale=_scale(args), step=args.step, stop_time=args.stop_time, coupling=args.coupling,
-                          build_dir=args.build_dir, verbose=args.verbose, real_time=args.real_time)
+                          build_dir=args.build_dir, verbose=args.verbose, real_time=args.real_time,
+                          stream_to=args.out)
     except RunFailed as e:
         if len(e.results.time):
-            api.write_csv(e.results, args.out)
             print(f"hydraulic-vsc: {len(e.results.time)} rows up to t = {e.results.time[-1]:.6g} s "
                   f"written to {args.out} (incomplete)", file=sys.stderr)
         raise
     elapsed = time.perf_counter() - started
-    api.write_csv(results, args.out)
     try:
         values = metrics.of_results(results)
     except CosimError as e:   # e.g. no reference step: the run itself is fine

@@ -55,7 +55,7 @@ def load(name_or_path=None):
 def _read(name_or_path, folder, seen=()):
     """(data with its "base" chain merged in, folder, label) of a scenario file or shipped name."""
     path = Path(name_or_path) if Path(name_or_path).is_absolute() else folder / name_or_path
-    label = str(name_or_path)
+    label = str(name_or_path) if str(name_or_path).isprintable() else repr(str(name_or_path))
     if path.is_file():
         try:
             text, folder = path.read_text(), path.resolve().parent
@@ -66,7 +66,7 @@ def _read(name_or_path, folder, seen=()):
         with resources.as_file(resources.files("hydraulic_vsc.scenarios")) as folder:
             pass
     else:
-        raise CosimError(f"scenario not found: {name_or_path} (shipped: {', '.join(shipped())})")
+        raise CosimError(f"scenario not found: {label} (shipped: {', '.join(shipped())})")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:

@@ -108,7 +108,7 @@ def test_sigterm_keeps_the_rows_so_far_marked_incomplete(tmp_path, fmu_dir):
     assert proc.returncode == 130, err
     assert "interrupted after t =" in err and "(incomplete)" in err
     text = (tmp_path / "r.csv").read_text()
-    assert text.rstrip().splitlines()[-1] == "# incomplete: interrupted"
+    assert text.rstrip().splitlines()[-1].startswith("# incomplete: interrupted after t = ")
     partial = api.read_csv(tmp_path / "r.csv")
     assert 100 < len(partial.time) < 200_000 and np.all(np.diff(partial.time) > 0)
     assert not list(tmp_path.glob(".*partial"))
@@ -135,3 +135,19 @@ def test_plots_without_a_reference_step_and_of_foreign_files(tmp_path, fmu_dir):
     (tmp_path / "table.csv").write_text("a,b\n1,2\n")
     bad = cli("plot", "table.csv", cwd=tmp_path)
     assert bad.returncode == 2 and "is not a sweep table" in bad.stderr
+
+
+def test_rows_are_written_as_the_run_goes_and_a_killed_run_leaves_no_final_file(tmp_path, fmu_dir):
+    """SIGKILL cannot be caught: the rows flushed so far stay in .r.csv.partial, and r.csv, the final name,
+    never holds a half-written file."""
+    import signal
+    import time
+    proc = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(fmu_dir),
+                             "--stop-time", "600", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.DEVNULL)
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert not (tmp_path / "r.csv").exists()
+    lines = (tmp_path / ".r.csv.partial").read_text().splitlines()
+    assert lines[0].startswith("time,") and len(lines) > 500
+    assert len(lines[1].split(",")) == len(lines[0].split(","))

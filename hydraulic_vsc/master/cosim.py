@@ -28,6 +28,7 @@ from .fmu import FMU, parse_value
 from hvsc_spec.signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+FLUSH_EVERY = 500   # exchanges between writes to a sink
 
 
 class _Port(NamedTuple):
@@ -249,23 +250,25 @@ class CoSimulation:
             done.update(ready)
         return order
 
-    def run(self, step, stop_time, start_time=0.0, coupling="gauss-seidel", real_time=False):
+    def run(self, step, stop_time, start_time=0.0, coupling="gauss-seidel", real_time=False, sink=None):
         """Run the system; return Results, or raise RunFailed carrying the rows computed so far.
 
         real_time: pace the loop to the wall clock, exchange k at k h after the first; an exchange that
         starts more than one step after its time is an overrun (Results.overruns, Results.worst_late_s).
+        sink: an object with start(names) and write(times, rows), given the rows as they are computed,
+        every FLUSH_EVERY exchanges and at the end (see hydraulic_vsc.files.StreamingCSV).
         """
         if coupling not in COUPLINGS:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
         n = check_time_grid(step, start_time, stop_time)
         order = self.feedthrough_order() if coupling == "gauss-seidel" else list(self.fmus)
         try:
-            return self._run(order, n, step, start_time, stop_time, coupling, real_time)
+            return self._run(order, n, step, start_time, stop_time, coupling, real_time, sink)
         finally:
             for fmu in self.fmus.values():
                 fmu.free()
 
-    def _run(self, order, n, h, t0, stop_time, coupling, real_time=False):
+    def _run(self, order, n, h, t0, stop_time, coupling, real_time=False, sink=None):
         columns, ports = [], []
         for inst in order:
             fmu = self.fmus[inst]
@@ -279,7 +282,7 @@ class CoSimulation:
         values = [0.0] * len(columns)
         rows = np.empty((n + 1, len(columns)))
         times = t0 + h * np.arange(n + 1)
-        plan, recorded = [], 0
+        plan, recorded, sent = [], 0, 0   # rows recorded, and given to the sink
         try:
             for inst, ins, outs in ports:
                 fmu = self.fmus[inst]
@@ -318,6 +321,8 @@ class CoSimulation:
 
             started = time.perf_counter()
             overruns, worst = 0, 0.0
+            if sink is not None:
+                sink.start(["time", *columns])
             events = list(self.events)
             for k in range(n + 1):
                 t = t0 + k * h
@@ -344,6 +349,9 @@ class CoSimulation:
                         read(p, t)
                 rows[k] = values
                 recorded = k + 1
+                if sink is not None and (recorded - sent >= FLUSH_EVERY or k == n):
+                    sink.write(times[sent:recorded], rows[sent:recorded])
+                    sent = recorded
                 if k == n:
                     break
                 for p in plan:
@@ -351,9 +359,13 @@ class CoSimulation:
                 for p in reading:
                     read(p, t + h)
         except CosimError as e:
+            if sink is not None and recorded > sent:
+                sink.write(times[sent:recorded], rows[sent:recorded])
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
         except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
+            if sink is not None and recorded > sent:
+                sink.write(times[sent:recorded], rows[sent:recorded])
             last = f" after t = {times[recorded - 1]:.6g} s" if recorded else ""
             raise Interrupted(f"interrupted{last}", self._results(times[:recorded], rows[:recorded], columns,
                                                                   False, "interrupted")) from None

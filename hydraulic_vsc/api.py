@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import build as builder
-from .files import StreamingCSV, atomic_open
+from .files import StreamingCSV
 from .master import CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
@@ -110,15 +110,12 @@ def merge_names(*maps):
 
 
 def write_csv(results: Results, path):
-    """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically. The rows of a run
-    that stopped early end with a comment line '# incomplete: REASON' (numpy's loadtxt and read_csv skip it)."""
-    data = np.column_stack([results.time] + list(results.columns.values()))
-    with atomic_open(path, newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(results.names())
-        writer.writerows(data.tolist())
-        if not results.complete:
-            f.write(f"# incomplete: {' '.join((results.error or 'stopped early').split())}\n")
+    """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically, in the format of a
+    streamed run (files.StreamingCSV): a run that stopped early ends with '# incomplete: REASON'."""
+    sink = StreamingCSV(path)
+    sink.start(results.names())
+    sink.write(results.time, np.column_stack(list(results.columns.values())))
+    sink.close(results.complete, results.error)
     return Path(path)
 
 

@@ -283,6 +283,12 @@ class CoSimulation:
         rows = np.empty((n + 1, len(columns)))
         times = t0 + h * np.arange(n + 1)
         plan, recorded, sent = [], 0, 0   # rows recorded, and given to the sink
+
+        def flush():   # the rows not yet given to the sink
+            nonlocal sent
+            if sink is not None and recorded > sent:
+                sink.write(times[sent:recorded], rows[sent:recorded])
+                sent = recorded
         try:
             for inst, ins, outs in ports:
                 fmu = self.fmus[inst]
@@ -349,9 +355,8 @@ class CoSimulation:
                         read(p, t)
                 rows[k] = values
                 recorded = k + 1
-                if sink is not None and (recorded - sent >= FLUSH_EVERY or k == n):
-                    sink.write(times[sent:recorded], rows[sent:recorded])
-                    sent = recorded
+                if recorded - sent >= FLUSH_EVERY or k == n:
+                    flush()
                 if k == n:
                     break
                 for p in plan:
@@ -359,13 +364,11 @@ class CoSimulation:
                 for p in reading:
                     read(p, t + h)
         except CosimError as e:
-            if sink is not None and recorded > sent:
-                sink.write(times[sent:recorded], rows[sent:recorded])
+            flush()
             raise RunFailed(str(e), self._results(times[:recorded], rows[:recorded], columns, False,
                                                   str(e))) from None
         except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
-            if sink is not None and recorded > sent:
-                sink.write(times[sent:recorded], rows[sent:recorded])
+            flush()
             last = f" after t = {times[recorded - 1]:.6g} s" if recorded else ""
             raise Interrupted(f"interrupted{last}", self._results(times[:recorded], rows[:recorded], columns,
                                                                   False, "interrupted")) from None

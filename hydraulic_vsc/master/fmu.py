@@ -253,19 +253,12 @@ class FMU:
         n = len(names)
         vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
         values = (fmi2Real * n)()   # the same C types as fmi3ValueReference and fmi3Float64
+        get, count = self._real_call("Get", n)
         component = self._slave.component
-        if self.fmi3:
-            get = self._slave.fmi3GetFloat64
 
-            def read():
-                get(component, vrs, n, values, n)
-                return values[:]
-        else:
-            get = self._slave.fmi2GetReal
-
-            def read():
-                get(component, vrs, n, values)
-                return values[:]
+        def read():
+            get(component, vrs, n, values, *count)
+            return values[:]
         return self._guarded(read, "getReal")
 
     def real_writer(self, names):
@@ -274,20 +267,19 @@ class FMU:
         n = len(names)
         vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
         values = (fmi2Real * n)()
+        put, count = self._real_call("Set", n)
         component = self._slave.component
-        if self.fmi3:
-            put = self._slave.fmi3SetFloat64
 
-            def write(new):
-                values[:] = new
-                put(component, vrs, n, values, n)
-        else:
-            put = self._slave.fmi2SetReal
-
-            def write(new):
-                values[:] = new
-                put(component, vrs, n, values)
+        def write(new):
+            values[:] = new
+            put(component, vrs, n, values, *count)
         return self._guarded(write, "setReal")
+
+    def _real_call(self, kind, n):
+        """fmi2GetReal / fmi2SetReal, or FMI 3.0's Float64 twins with the argument they add (nValues = n)."""
+        if self.fmi3:
+            return getattr(self._slave, f"fmi3{kind}Float64"), (n,)
+        return getattr(self._slave, f"fmi2{kind}Real"), ()
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h."""

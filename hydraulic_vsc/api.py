@@ -42,21 +42,24 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
 
 
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
-        verbose=False, names=None, scale=None, real_time=False, stream_to=None) -> Results:
+        verbose=False, names=None, scale=None, real_time=False, stream_to=None, isolate=False,
+        timeout=None) -> Results:
     """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
 
     set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"};
     names: {"instance": {"system name": "the FMU's name"}} added to the scenario's name maps;
     scale: {"instance.input": factor or (factor, offset)} for the connection into that input;
     real_time: pace the exchanges to the wall clock and count overruns (see CoSimulation.run);
-    stream_to: a CSV path written as the run goes (files.StreamingCSV), also when the run fails part-way.
+    stream_to: a CSV path written as the run goes (files.StreamingCSV), also when the run fails part-way;
+    isolate: each FMU in a worker process, so that a crashing FMU stops the run, not the caller; timeout:
+    seconds an FMI call may take before its FMU is killed (implies isolate).
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
                           parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
-                          events=sc.events)
+                          events=sc.events, isolate=isolate, timeout=timeout)
     sink = StreamingCSV(stream_to) if stream_to is not None else None
     try:
         results = system.run(step if step is not None else sc.step,

@@ -115,6 +115,10 @@ def parser():
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
+    r.add_argument("--isolate", action="store_true",
+                   help="run each FMU in a worker process of its own: an FMU that crashes stops the run, not the master")
+    r.add_argument("--timeout", type=_number, metavar="SECONDS",
+                   help="stop the run if one FMI call takes longer (the FMU's worker is killed; implies --isolate)")
     r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")
     r.add_argument("--plot", metavar="FILE.png", help="draw F, u_c, u_n and u against time")
 
@@ -177,7 +181,7 @@ def cmd_run(args):
         results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), names=_names(args),
                           scale=_scale(args), step=args.step, stop_time=args.stop_time, coupling=args.coupling,
                           build_dir=args.build_dir, verbose=args.verbose, real_time=args.real_time,
-                          stream_to=args.out)
+                          stream_to=args.out, isolate=args.isolate, timeout=args.timeout)
     except RunFailed as e:
         if len(e.results.time):
             print(f"hydraulic-vsc: {len(e.results.time)} rows up to t = {e.results.time[-1]:.6g} s "

@@ -25,6 +25,7 @@ import numpy as np
 
 from .errors import CosimError
 from .fmu import FMU, parse_value
+from .isolated import IsolatedFMU
 from hvsc_spec.signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -145,16 +146,22 @@ class CoSimulation:
     """FMUs by instance name, connections 'a.y' -> 'b.u', signals into inputs and parameter values."""
 
     def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False,
-                 names=None, events=()):
+                 names=None, events=(), isolate=False, timeout=None):
         """fmus: {instance: .fmu path}; connections: [source, dest] pairs or {"from", "to", "factor",
         "offset"} (dest = factor * source + offset, for differing units); names: {instance: {system name:
         the FMU's name}} for FMUs whose variables are named otherwise; events: [{"time": t, "set":
-        {"instance.name": value}}], tunable parameters set at the first exchange at or after t."""
+        {"instance.name": value}}], tunable parameters set at the first exchange at or after t; isolate: each FMU in a worker process of
+        its own (master.isolated), so that a crashing FMU stops the run instead of the master; timeout: seconds
+        one FMI call may take, the FMU being killed after that (implies isolate)."""
         names = names or {}
         unknown = set(names) - set(fmus)
         if unknown:
             raise CosimError(f"name map for unknown instance(s) {', '.join(sorted(unknown))}")
-        self.fmus = {name: FMU(path, name, verbose, names.get(name)) for name, path in fmus.items()}
+        if isolate or timeout is not None:
+            self.fmus = {name: IsolatedFMU(path, name, verbose, names.get(name), timeout)
+                         for name, path in fmus.items()}
+        else:
+            self.fmus = {name: FMU(path, name, verbose, names.get(name)) for name, path in fmus.items()}
         self.connections, self.scaling = [], {}
         driven = {}
         for connection in connections:

@@ -13,17 +13,17 @@ from ..master import CosimError
 SOURCES = Path(__file__).parent
 
 
-def build(name, out_dir):
-    """out_dir/NAME.fmu from NAME.c and NAME.xml (its modelDescription.xml) in this folder."""
+def build(name, out_dir, sources=SOURCES):
+    """out_dir/NAME.fmu from NAME.c and NAME.xml (its modelDescription.xml) in the folder `sources`."""
     if shutil.which("gcc") is None:
         raise CosimError("gcc is needed to build the C plant FMU")
     out_dir = Path(out_dir)
     binary = out_dir / f"{name}.so"
     headers = Path(fmpy.__file__).parent / "c-code"
     subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-parameter", f"-I{headers}",
-                    str(SOURCES / f"{name}.c"), "-o", str(binary), "-lm"], check=True, capture_output=True)
+                    str(Path(sources) / f"{name}.c"), "-o", str(binary), "-lm"], check=True, capture_output=True)
     fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as z:
-        z.write(SOURCES / f"{name}.xml", "modelDescription.xml")
+        z.write(Path(sources) / f"{name}.xml", "modelDescription.xml")
         z.write(binary, f"binaries/linux64/{name}.so")
     return fmu

@@ -1,0 +1,122 @@
+"""An FMU run in a worker process of its own, so that its crash or hang stops the run with a message
+instead of taking the master down.
+
+The model description is read in the master's process (it is XML, no FMU code runs); the FMU's binary is
+loaded only in the worker, which serves the master's calls over a pipe. A call that does not return within
+`timeout` seconds kills the worker; a worker that dies (a segfault, an abort) is reported with its signal.
+"""
+import os
+import signal
+import subprocess
+import sys
+from multiprocessing import Pipe
+from pathlib import Path
+
+from .errors import CosimError
+from .fmu import FMU
+
+class IsolatedFMU(FMU):
+    """An FMU (same interface as master.fmu.FMU) whose instance lives in a worker process.
+
+    timeout: seconds any one FMI call may take before the worker is killed and the run stops (None: no limit).
+    """
+
+    def __init__(self, path, instance, verbose=False, names=None, timeout=None):
+        super().__init__(path, instance, verbose, names)
+        if timeout is not None and not (isinstance(timeout, (int, float)) and 0 < timeout < float("inf")):
+            raise CosimError(f"the timeout must be a positive number of seconds (got {timeout!r})")
+        self._names, self.timeout = names, timeout
+        self._worker = self._conn = None
+        self._now = None   # the time of the call in progress, for messages [s]
+
+    def instantiate(self, start_time, stop_time):
+        # A fresh interpreter running this module, not multiprocessing's spawn: that would run the caller's
+        # script again in the worker unless it is guarded by if __name__ == "__main__".
+        self._conn, child = Pipe()
+        package_root = str(Path(__file__).resolve().parents[2])
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")])}
+        self._worker = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.master.worker", str(child.fileno())],
+                                        pass_fds=(child.fileno(),), env=env, stdin=subprocess.DEVNULL)
+        child.close()
+        self._now = start_time
+        self._ask("start", "start", str(self.path), self.instance, self.verbose, self._names)
+        self._ask("instantiate", "instantiate", start_time, stop_time)
+
+    def enter_initialization(self):
+        self._ask("enterInitializationMode", "enter_initialization")
+
+    def call(self, function, *args, time=None, **kwargs):
+        self._now = time
+        return self._ask(function, "call", function, *args, time=time, **kwargs)
+
+    def set(self, names, values, time=None):
+        self._now = time
+        self._ask("set", "set", names, values, time=time)
+
+    def real_reader(self, names):
+        handle = self._ask("getReal", "real_reader", names)
+        return lambda: self._ask("getReal", "use", handle)
+
+    def real_writer(self, names):
+        handle = self._ask("setReal", "real_writer", names)
+        return lambda values: self._ask("setReal", "use", handle, list(values))
+
+    def stepper(self):
+        handle = self._ask("doStep", "stepper")
+
+        def step(t, h):
+            self._now = t
+            self._ask("doStep", "use", handle, t, h)
+            self._now = t + h
+        return step
+
+    def _ask(self, label, what, *args, **kwargs):
+        """Send one request and wait for its reply; CosimError for a failed call, a hang or a dead worker."""
+        if self._conn is None:
+            raise CosimError(f"{self.instance}: its worker process is not running")
+        when = f" at t = {self._now:.6g} s" if self._now is not None else ""
+        try:
+            self._conn.send((what, args, kwargs))
+            answered = self._conn.poll(self.timeout)
+        except (BrokenPipeError, OSError):
+            answered = True   # the worker is gone: recv below says so
+        if not answered:
+            self._stop_worker(kill=True)
+            raise CosimError(f"{self.instance}: {label} did not return within {self.timeout:g} s{when}; "
+                             f"its worker process was killed")
+        try:
+            ok, result, log = self._conn.recv()
+        except (EOFError, OSError):
+            code = self._stop_worker()
+            how = f"killed by {signal.Signals(-code).name}" if code is not None and code < 0 else f"exit code {code}"
+            raise CosimError(f"{self.instance}: the FMU's worker process died ({how}) during {label}{when}"
+                             f"{self._last_log()}") from None
+        self.log.extend(log)
+        if not ok:
+            raise CosimError(result)
+        return result
+
+    def _stop_worker(self, kill=False):
+        """End the worker (kill it at once, or if it does not end by itself); its exit code."""
+        worker, self._worker = self._worker, None
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+        if worker is None:
+            return None
+        try:
+            if not kill:
+                return worker.wait(1.0)
+        except subprocess.TimeoutExpired:
+            pass
+        worker.kill()
+        return worker.wait()
+
+    def free(self):
+        """Free the instance in the worker and end the worker; always safe to call."""
+        if self._worker is not None and self._worker.poll() is None:
+            try:
+                self._ask("freeInstance", "free")
+            except CosimError:
+                pass   # a worker that cannot free is killed below
+        self._stop_worker()

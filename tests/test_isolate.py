@@ -1,0 +1,127 @@
+"""FMUs that fail mid-run: Discard, Error and Fatal in the master's process and in worker processes
+(--isolate), a segfault that only isolation survives, a hang stopped by --timeout, a worker that dies
+with its master. The failing FMU is C (tests/fmus_c/Faulty.c), built here with gcc."""
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydraulic_vsc import api, yardstick
+from hydraulic_vsc.master import CoSimulation, RunFailed
+
+HERE = Path(__file__).parent
+
+
+@pytest.fixture(scope="module")
+def faulty(tmp_path_factory):
+    return yardstick.build("Faulty", tmp_path_factory.mktemp("faulty"), HERE / "fmus_c")
+
+
+def cli(*args, cwd, timeout=120):
+    return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+def scenario(folder, fmu, mode, fail_at=0.05):
+    path = folder / "faulty.json"
+    path.write_text(json.dumps({"fmus": {"f": str(fmu)}, "parameters": {"f.mode": mode, "f.fail_at": fail_at},
+                                "step": 0.01, "stop_time": 1.0}))
+    return path
+
+
+@pytest.mark.parametrize("isolate", [False, True])
+@pytest.mark.parametrize("mode,status,text", [(1, "discard", "cannot take this step"),
+                                              (2, "error", "an error on purpose"),
+                                              (3, "fatal", "a fatal error on purpose")])
+def test_failed_status_names_fmu_time_and_log(faulty, isolate, mode, status, text):
+    with pytest.raises(RunFailed) as e:
+        CoSimulation({"f": faulty}, parameters={"f.mode": mode}, isolate=isolate).run(0.01, 1.0)
+    assert str(e.value) == f"f: doStep returned {status} at t = 0.05 s: {text}"
+    res = e.value.results
+    assert not res.complete and len(res.time) == 6 and np.array_equal(res["f.y"], res.time)
+    assert res.log["f"] == [(status.upper(), text)]
+
+
+def test_segfault_is_a_message_with_isolate(faulty):
+    with pytest.raises(RunFailed) as e:
+        CoSimulation({"f": faulty}, parameters={"f.mode": 4}, isolate=True).run(0.01, 1.0)
+    assert str(e.value) == "f: the FMU's worker process died (killed by SIGSEGV) during doStep at t = 0.05 s"
+    assert len(e.value.results.time) == 6
+
+
+def test_segfault_kills_master_without_isolate_and_not_with_it(tmp_path, faulty):
+    path = scenario(tmp_path, faulty, 4)
+    bare = cli("run", str(path), "--out", "bare.csv", cwd=tmp_path)
+    assert bare.returncode == -signal.SIGSEGV   # what --isolate is for
+    done = cli("run", str(path), "--isolate", "--out", "r.csv", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert "killed by SIGSEGV" in done.stderr and "Traceback" not in done.stderr
+    lines = (tmp_path / "r.csv").read_text().splitlines()
+    assert lines[0] == "time,f.u,f.y" and len(lines) == 1 + 6 + 1 and lines[-1].startswith("# incomplete: f: the FMU")
+
+
+def test_hang_is_stopped_by_timeout(tmp_path, faulty):
+    started = time.perf_counter()
+    done = cli("run", str(scenario(tmp_path, faulty, 5)), "--timeout", "0.5", "--out", "r.csv", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert "f: doStep did not return within 0.5 s at t = 0.05 s; its worker process was killed" in done.stderr
+    assert time.perf_counter() - started < 60   # not a hang (a generous bound: spawning Pythons on a busy CI)
+    assert (tmp_path / "r.csv").read_text().splitlines()[-1].startswith("# incomplete")
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])
+def test_bad_timeout_is_one_line(tmp_path, faulty, value):
+    done = cli("run", str(scenario(tmp_path, faulty, 0)), "--timeout", value, cwd=tmp_path)
+    assert done.returncode == 2 and "timeout must be a positive number" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+
+
+def _children(pid):
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def _alive(pid):
+    """Running, or sleeping: not gone and not a zombie."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the worker's death signal is Linux's prctl")
+def test_worker_dies_with_its_master_even_when_hung(tmp_path, faulty):
+    master = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(scenario(tmp_path, faulty, 5)),
+                               "--isolate", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not _children(master.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = _children(master.pid)
+    assert workers, "the worker never started"
+    time.sleep(1.0)   # let it reach the hang
+    master.kill()
+    master.wait()
+    deadline = time.monotonic() + 10
+    while any(map(_alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(map(_alive, workers))
+
+
+def test_isolated_run_equals_in_process_run_bit_for_bit(fmu_dir):
+    here = api.run(stop_time=5.5, build_dir=fmu_dir)   # through the reference step at 5 s
+    there = api.run(stop_time=5.5, build_dir=fmu_dir, isolate=True)
+    assert here.names() == there.names() and here["plant.F"].max() > 100
+    for name in here.names():
+        assert np.array_equal(here[name], there[name]), name

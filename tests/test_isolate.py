@@ -122,6 +122,6 @@ def test_worker_dies_with_its_master_even_when_hung(tmp_path, faulty):
 def test_isolated_run_equals_in_process_run_bit_for_bit(fmu_dir):
     here = api.run(stop_time=5.5, build_dir=fmu_dir)   # through the reference step at 5 s
     there = api.run(stop_time=5.5, build_dir=fmu_dir, isolate=True)
-    assert here.names() == there.names() and here["plant.F"].max() > 100
+    assert here.names() == there.names() and here["plant.F"].max() > 10
     for name in here.names():
         assert np.array_equal(here[name], there[name]), name

@@ -7,8 +7,9 @@ from hvsc_plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
 from hvsc_plant_slot import PlantSlot
 
 
-# The parameters a fault may change during a run (supply pressure drop, stiffness change, entrained air...)
-TUNABLE = ("p_s", "p_e", "k_e", "x_e", "beta", "d", "tau", "C_d")
+# The parameters a fault may change during a run (supply pressure drop, stiffness change, entrained air,
+# a valve that saturates...)
+TUNABLE = ("p_s", "p_e", "k_e", "x_e", "beta", "d", "tau", "C_d", "x_sp_max")
 
 
 class HydraulicActuator(PlantSlot, DescribedSlave):
@@ -35,12 +36,16 @@ class HydraulicActuator(PlantSlot, DescribedSlave):
             self.declare(name, float, C.parameter, text, unit=unit)
         self.declare("valve_dynamics", bool, C.parameter,
                      "true: spool follows eq (1) with time constant tau; false: x_sp = k_sp u at once")
+        self.declare("valve_stuck", bool, C.parameter, "true: the spool sticks where it is, whatever u "
+                     "(a fault; tunable, so an event can make it stick and free it again)",
+                     setter=self._set_stuck, tunable=True)
         self.declare("tolerance", float, C.parameter,
                      "relative error tolerance of the adaptive Dormand-Prince 5(4) integrator", unit="1",
                      min=1e-12, max=1e-2)
 
     def model_arguments(self):
-        return (self.params, self.x0, self.v0, self.p_i0, self.p_o0, self.valve_dynamics, self.tolerance), {}
+        return (self.params, self.x0, self.v0, self.p_i0, self.p_o0, self.valve_dynamics, self.tolerance,
+                self.valve_stuck), {}
 
     def invalid(self, error):
         self.fail(f"invalid parameter: {error}")

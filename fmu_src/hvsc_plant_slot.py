@@ -6,6 +6,7 @@ from hvsc_plant import HydraulicActuator as Model
 class PlantSlot:
     _model = None
     u = 0.0
+    valve_stuck = False
     stepping = False   # set after exitInitializationMode: tunable parameters then retune the live model
 
     def model_arguments(self):
@@ -26,7 +27,13 @@ class PlantSlot:
             self._model.params.validate()
         except ValueError as e:
             self.invalid(e)
-        self._model.set_command(self.u)   # rebuilds the right-hand side with the new value
+        self._model.set_command(self.u)   # rebuilds the right-hand side with the new values
+
+    def _set_stuck(self, stuck):
+        self.valve_stuck = bool(stuck)
+        if self._model is not None:
+            self._model.stuck = self.valve_stuck
+        self._reset()
 
     def _set_command(self, u):
         self.u = u

@@ -24,6 +24,10 @@ def check_fields(obj) -> None:
     """Raise ValueError naming the first field that is not finite or lies outside its range."""
     for f in fields(obj):
         value = getattr(obj, f.name)
+        if isinstance(f.default, bool):   # a switch
+            if not isinstance(value, bool):
+                raise ValueError(f"{f.name} must be true or false (got {value!r})")
+            continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"{f.name} must be a number (got {value!r})")
         if value != value or value in (float("inf"), float("-inf")):

@@ -1,4 +1,4 @@
-"""Build the project's FMUs with pythonfmu: the plant, the controller, and a signal source for systems
+"""Build the project's FMUs with pythonfmu: the plant, the controller, the rig's sensors, and a signal source
 exported to other masters (SSP).
 
 Each FMU bundles its wrapper script, the wrapper helpers (hvsc_fmi, hvsc_spec) and its model package
@@ -21,6 +21,7 @@ from .master import CosimError
 FMUS = {
     "HydraulicActuator": ("plant", "hvsc_plant"),
     "VSCForceController": ("controller", "hvsc_controller"),
+    "RigSensor": ("plant", "hvsc_plant"),
     "SignalSource": (None, None),
 }
 # FMI 3.0 builds (pythonfmu3, an optional dependency), from fmu_src/fmi3/, into OUT_DIR/fmi3/

@@ -43,17 +43,24 @@ def flows(p: PlantParameters, x_sp: float, p_i: float, p_o: float):
     return _orifices(p.C_d * p.w * math.sqrt(2.0 / p.rho), x_sp, p_i, p_o, p.p_s, p.p_e, p.dp_lam)
 
 
-def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True):
+def spool_target(p: PlantParameters, u: float) -> float:
+    """The spool position the command u asks for, k_sp u, within the travel limit +-x_sp_max [m]."""
+    return min(max(p.k_sp * u, -p.x_sp_max), p.x_sp_max)
+
+
+def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True, stuck: bool = False):
     """dy/dt as a function of the state alone, for the command u held: eqs (1), (4), (5), (6).
 
     The parameters are bound once, as locals, because the integrator calls this about fifteen times
     per 3 ms exchange step. A chamber at the cavitation pressure p_cav does not fall further: its
-    pressure derivative is cut to zero (the vapour volume that would form is not modelled). With valve_dynamics False the spool follows the command at once
-    (x_sp = k_sp u is set by the caller) and its derivative is zero.
+    pressure derivative is cut to zero (the vapour volume that would form is not modelled). The spool
+    heads for spool_target(p, u) with time constant tau; with valve_dynamics False it is there at once
+    (the caller sets x_sp) and its derivative is zero, as it is for a stuck spool, which stays where it is.
     """
     g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
     A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a, p.p_s, p.p_e, p.dp_lam
-    c_i, c_o, spool, tau, p_cav = p.beta / p.V_i, p.beta / p.V_o, p.k_sp * u, p.tau, p.p_cav
+    c_i, c_o, spool, tau, p_cav = p.beta / p.V_i, p.beta / p.V_o, spool_target(p, u), p.tau, p.p_cav
+    moving = valve_dynamics and not stuck
 
     def rhs(y):
         x, v, p_i, p_o, x_sp = y
@@ -67,13 +74,13 @@ def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True):
                 ((A_i * p_i - A_o * p_o) - d * v - k_e * (x - x_e)) / m_a,
                 dp_i,
                 dp_o,
-                (spool - x_sp) / tau if valve_dynamics else 0.0)
+                (spool - x_sp) / tau if moving else 0.0)
     return rhs
 
 
-def derivatives(p: PlantParameters, y, u: float, valve_dynamics: bool = True):
+def derivatives(p: PlantParameters, y, u: float, valve_dynamics: bool = True, stuck: bool = False):
     """dy/dt for state y under command u (see rhs_of)."""
-    return rhs_of(p, u, valve_dynamics)(y)
+    return rhs_of(p, u, valve_dynamics, stuck)(y)
 
 
 def force(p: PlantParameters, p_i: float, p_o: float) -> float:
@@ -90,10 +97,11 @@ class HydraulicActuator:
     """
 
     def __init__(self, params: PlantParameters, x0=0.0, v0=0.0, p_i0=None, p_o0=None,
-                 valve_dynamics=True, tolerance=DEFAULT_TOLERANCE):
+                 valve_dynamics=True, tolerance=DEFAULT_TOLERANCE, stuck=False):
         params.validate()
         self.params = params
         self.valve_dynamics = bool(valve_dynamics)
+        self.stuck = bool(stuck)   # a sticking valve: the spool stays where it is, whatever the command
         half = 0.5 * (params.p_s + params.p_e)
         self.y = (float(x0), float(v0), half if p_i0 is None else float(p_i0),
                   half if p_o0 is None else float(p_o0), 0.0)
@@ -103,11 +111,12 @@ class HydraulicActuator:
         self.set_command(0.0)
 
     def set_command(self, u: float) -> None:
-        """Apply the command u; with a static valve the spool jumps to k_sp u at once."""
+        """Apply the command u (and the current parameters and `stuck`); a static valve's spool jumps to
+        spool_target at once, unless it is stuck."""
         self.u = float(u)
-        self._rhs = rhs_of(self.params, self.u, self.valve_dynamics)
-        if not self.valve_dynamics:
-            self.y = self.y[:4] + (self.params.k_sp * self.u,)
+        self._rhs = rhs_of(self.params, self.u, self.valve_dynamics, self.stuck)
+        if not (self.valve_dynamics or self.stuck):
+            self.y = self.y[:4] + (spool_target(self.params, self.u),)
         self._update_outputs()
 
     def advance(self, h: float) -> None:

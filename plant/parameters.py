@@ -25,6 +25,8 @@ class PlantParameters:
                     min=0.0, positive=True)
     beta: float = _p(689e6, "Pa", "effective bulk modulus of the hydraulic fluid", min=0.0, positive=True)
     rho: float = _p(847.0, "kg/m3", "hydraulic fluid density", min=0.0, positive=True)
+    x_sp_max: float = _p(1.2e-3, "m", "spool travel limit: |x_sp| <= x_sp_max (1.2 mm, the travel of the "
+                         "controller's u_max = 10; a worn or blocked valve saturates lower)", min=0.0, positive=True)
     k_e: float = _p(75e3, "N/m", "environment (load spring) stiffness", min=0.0)
     x_e: float = _p(0.0, "m", "location of the environment")
     p_s: float = _p(2650 * PSI, "Pa", "supply pressure (2650 psi)", min=0.0, positive=True)

@@ -129,3 +129,21 @@ def test_saturation_for_seconds_stays_finite_and_physical(u, valve_dynamics):
         assert all(math.isfinite(v) for v in o.values())
         assert P.p_cav - 3e3 < min(o["p_i"], o["p_o"]) and max(o["p_i"], o["p_o"]) < 1.01 * P.p_s
     assert abs(o["F"] - P.k_e * o["x"]) < 0.01 * abs(o["F"])   # at rest against the spring
+
+
+def test_spool_travel_limit_and_a_stuck_spool():
+    """k_sp u within +-x_sp_max; a stuck spool does not move, with or without valve dynamics."""
+    from plant import spool_target
+    p = PlantParameters(x_sp_max=1e-4)
+    assert spool_target(p, 0.5) == pytest.approx(0.5 * 12e-5) and spool_target(p, 2.0) == 1e-4
+    assert spool_target(p, -3.0) == -1e-4
+    y = (0.0, 0.0, 9e6, 9e6, 2e-5)
+    assert derivatives(p, y, 2.0)[4] == pytest.approx((1e-4 - 2e-5) / p.tau)
+    assert derivatives(p, y, 2.0, stuck=True)[4] == 0.0
+    static = HydraulicActuator(PlantParameters(x_sp_max=1e-4), valve_dynamics=False)
+    static.set_command(5.0)
+    assert static.y[4] == 1e-4
+    static.stuck = True
+    static.set_command(-5.0)
+    static.advance(0.003)
+    assert static.y[4] == 1e-4

@@ -14,7 +14,8 @@
 enum { N_STATE = 5 };
 static const double k_sp = 12e-5, m_a = 12.0, d_v = 1000.0, C_d = 0.61, w = 2.75e-2, A_i = 6.33e-4,
                     A_o = 6.33e-4, V_i = 0.33e-4, V_o = 0.33e-4, beta = 689e6, rho = 847.0, k_e = 75e3,
-                    x_e = 0.0, p_s = 2650 * PSI, p_e = 0.0, dp_lam = 1e4, substep = 1e-5;
+                    x_e = 0.0, p_s = 2650 * PSI, p_e = 0.0, dp_lam = 1e4, substep = 1e-5,
+                    x_sp_max = 1.2e-3;
 
 typedef struct {
     double y[N_STATE];   /* x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m] */
@@ -22,6 +23,8 @@ typedef struct {
     const fmi2CallbackFunctions *cb;
     char name[64];
 } Plant;
+
+static double spool_target(double u) { return fmin(fmax(k_sp * u, -x_sp_max), x_sp_max); }
 
 static double signed_root(double dp) { return dp / sqrt(sqrt(dp * dp + dp_lam * dp_lam)); }
 
@@ -33,7 +36,7 @@ static void derivatives(const Plant *p, const double *y, double *dy) {
     dy[1] = ((A_i * y[2] - A_o * y[3]) - d_v * y[1] - k_e * (y[0] - x_e)) / m_a;
     dy[2] = beta / V_i * (q_i - A_i * y[1]);
     dy[3] = beta / V_o * (-q_o + A_o * y[1]);
-    dy[4] = p->tau > 0 ? (k_sp * p->u - x_sp) / p->tau : 0.0;
+    dy[4] = p->tau > 0 ? (spool_target(p->u) - x_sp) / p->tau : 0.0;
 }
 
 static void rk4(Plant *p, double h) {
@@ -87,7 +90,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) { reset((Plant *)c); return fmi2OK; }
 
-static void apply_command(Plant *p) { if (p->tau <= 0) p->y[4] = k_sp * p->u; }
+static void apply_command(Plant *p) { if (p->tau <= 0) p->y[4] = spool_target(p->u); }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     Plant *p = (Plant *)c;

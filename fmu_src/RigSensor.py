@@ -1,0 +1,64 @@
+"""FMI 2.0 co-simulation wrapper of the rig's sensors (hvsc_plant.sensor): maps FMI variables to the model.
+
+The measurements are functions of the current inputs (direct feedthrough): placed between the plant and the
+controller, the sample at t_k reaches the controller at t_k. All parameters but the seed are tunable, so a
+scenario event can turn noise or quantisation on part-way through a run.
+"""
+from pythonfmu import DefaultExperiment, Fmi2Causality as C
+
+from hvsc_fmi import DescribedSlave
+from hvsc_plant import Sensor
+from hvsc_plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, SensorParameters
+
+
+class RigSensor(DescribedSlave):
+    description = DESCRIPTION
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.params = SensorParameters()
+        self.F = self.x = self.v = 0.0
+        self._sensor = self._sample = None
+        for name, unit, text in INPUTS:
+            self.declare(name, float, C.input, text, unit=unit, start=0.0,
+                         setter=lambda value, name=name: self._set_input(name, value))
+        for i, (name, unit, text) in enumerate(OUTPUTS):
+            self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
+                         getter=lambda i=i: self.sample[i])
+        self.declare_parameters(self.params, self._invalidate, tunable=("noise_F", "q_F", "noise_v", "q_x", "v_from_x"))
+
+    def _invalidate(self, name=None):
+        self._sample = None
+        if self._sensor is not None:
+            try:
+                self.params.validate()
+            except ValueError as e:
+                self.fail(f"invalid parameter: {e}")
+
+    def _set_input(self, name, value):
+        setattr(self, name, value)
+        self._sample = None
+
+    @property
+    def sensor(self):
+        if self._sensor is None:
+            try:
+                self._sensor = Sensor(self.params)
+            except ValueError as e:
+                self.fail(f"invalid parameter: {e}")
+        return self._sensor
+
+    @property
+    def sample(self):
+        if self._sample is None:
+            self._sample = self.sensor.measure(self.F, self.x, self.v)
+        return self._sample
+
+    def exit_initialization_mode(self):
+        self._sensor = self._sample = None   # parameters set in initialization mode, the seed among them
+
+    def do_step(self, current_time, step_size):
+        self.sensor.advance(self.x, step_size)
+        self._sample = None
+        return True

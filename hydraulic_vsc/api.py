@@ -125,6 +125,8 @@ def write_csv(results: Results, path):
 def read_csv(path) -> Results:
     """Results from a CSV written by write_csv (a run's result file)."""
     path = Path(path)
+    if not path.is_file():   # a device or a FIFO would be read for ever
+        raise CosimError(f"cannot read results {path}: not a file")
     try:
         with open(path, newline="") as f:
             header = next(csv.reader(f), None)

@@ -38,9 +38,14 @@ class Scenario:
 
 
 def shipped():
-    """Names of the scenarios shipped with the package."""
-    return sorted(p.name[:-5] for p in resources.files("hydraulic_vsc.scenarios").iterdir()
-                  if p.name.endswith(".json"))
+    """Names of the scenarios shipped with the package, those in subfolders as FOLDER/NAME (faults/supply-drop)."""
+    root = resources.files("hydraulic_vsc.scenarios")
+    names = []
+    for entry in root.iterdir():
+        for p in entry.iterdir() if entry.is_dir() else [entry]:
+            if p.name.endswith(".json"):
+                names.append(p.name[:-5] if p is entry else f"{entry.name}/{p.name[:-5]}")
+    return sorted(names)
 
 
 def load(name_or_path=None):

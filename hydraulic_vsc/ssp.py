@@ -156,6 +156,8 @@ def _extract(path):
 
 def load(path):
     """A Scenario from an SSP archive (SystemStructure.ssd and resources/)."""
+    if not Path(path).is_file():   # a device or a FIFO would be read for ever
+        raise CosimError(f"SSP archive not found or not a file: {path}")
     try:
         return _load(path)
     except (ValueError, TypeError, AttributeError, KeyError, zipfile.BadZipFile, OSError) as e:

@@ -2,6 +2,7 @@
 (--isolate), a segfault that only isolation survives, a hang stopped by --timeout, a worker that dies
 with its master. The failing FMU is C (tests/fmus_c/Faulty.c), built here with gcc."""
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -22,9 +23,9 @@ def faulty(tmp_path_factory):
     return yardstick.build("Faulty", tmp_path_factory.mktemp("faulty"), HERE / "fmus_c")
 
 
-def cli(*args, cwd, timeout=120):
+def cli(*args, cwd, timeout=120, env=None):
     return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
+                          cwd=cwd, timeout=timeout, env=env)
 
 
 def scenario(folder, fmu, mode, fail_at=0.05):
@@ -65,13 +66,17 @@ def test_segfault_kills_master_without_isolate_and_not_with_it(tmp_path, faulty)
     assert lines[0] == "time,f.u,f.y" and len(lines) == 1 + 6 + 1 and lines[-1].startswith("# incomplete: f: the FMU")
 
 
-def test_hang_is_stopped_by_timeout(tmp_path, faulty):
+def test_hang_is_stopped_by_timeout_and_leaves_no_files_behind(tmp_path, faulty):
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
     started = time.perf_counter()
-    done = cli("run", str(scenario(tmp_path, faulty, 5)), "--timeout", "0.5", "--out", "r.csv", cwd=tmp_path)
+    done = cli("run", str(scenario(tmp_path, faulty, 5)), "--timeout", "0.5", "--out", "r.csv", cwd=tmp_path,
+               env={**os.environ, "TMPDIR": str(scratch)})
     assert done.returncode == 1, done.stderr
     assert "f: doStep did not return within 0.5 s at t = 0.05 s; its worker process was killed" in done.stderr
     assert time.perf_counter() - started < 60   # not a hang (a generous bound: spawning Pythons on a busy CI)
     assert (tmp_path / "r.csv").read_text().splitlines()[-1].startswith("# incomplete")
+    assert list(scratch.iterdir()) == []   # the killed worker's unzipped FMU is gone too
 
 
 @pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])

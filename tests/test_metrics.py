@@ -118,3 +118,19 @@ def test_the_highpass_is_a_4th_order_butterworth():
         H = np.prod([(b[0] + b[1] / z + b[2] / z ** 2) / (a[0] + a[1] / z + a[2] / z ** 2) for b, a in sections])
         ratio = math.tan(math.pi * fc / fs) / math.tan(math.pi * f / fs)
         assert abs(H) == pytest.approx(1 / math.sqrt(1 + ratio ** 8), rel=1e-9)
+
+
+def test_after_fault_by_hand():
+    """sigma = F - F_d: 0 until the fault at 1 s, a 200 N dip, back within 5 % of the 1000 N step at 1.3 s."""
+    from hydraulic_vsc.analysis.metrics import after_fault
+    t = np.round(np.arange(0, 2.0001, 0.1), 10)
+    F_d = np.where(t >= 0.2, 1000.0, 0.0)
+    F = F_d.copy()
+    F[(t >= 1.0) & (t < 1.3)] = [800.0, 900.0, 940.0]
+    out = after_fault(t, F, F_d, 1.0)
+    assert out["fault_peak_N"] == 200.0 and out["recovery_time_s"] == pytest.approx(0.3)
+    assert after_fault(t, F_d, F_d, 1.0) == {"fault_peak_N": 0.0, "recovery_time_s": 0.0}
+    F[-1] = 900.0
+    assert after_fault(t, F, F_d, 1.0)["recovery_time_s"] is None       # outside the band at the end
+    with pytest.raises(CosimError, match="after the run's end"):
+        after_fault(t, F, F_d, 5.0)

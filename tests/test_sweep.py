@@ -135,14 +135,17 @@ def test_every_shipped_scenario_loads_and_its_grid_fits_the_fmus(fmu_dir):
     from hydraulic_vsc.master import CoSimulation
     from hydraulic_vsc.scenario import shipped
     names = shipped()
-    assert {"baseline", "fig2-printed", "fig7-rate", "ideal-power", "design-jacobi", "remedy-rig"} <= set(names)
+    assert {"baseline", "fig2-printed", "fig7-rate", "ideal-power", "design-jacobi", "remedy-rig",
+            "faults/nominal", "faults/valve-sticking"} <= set(names)
     for name in names:
         sc = api.load_scenario(name)
-        assert sc.description and sc.fmus == {"controller": "VSCForceController", "plant": "HydraulicActuator"}
+        sensed = {"sensor": "RigSensor"} if name.startswith("faults/") else {}
+        assert sc.description and sc.fmus == {"controller": "VSCForceController", "plant": "HydraulicActuator",
+                                              **sensed}
         fmus = api.resolve_fmus(sc, build_dir=fmu_dir)
         for point in sweep.grid(sc):
             settings, options = sweep.split_point(point)
-            CoSimulation(fmus, sc.connections, sc.signals, {**sc.parameters, **settings})
+            CoSimulation(fmus, sc.connections, sc.signals, {**sc.parameters, **settings}, events=sc.events)
 
 
 def test_base_merges_parameters_and_refuses_cycles(tmp_path):

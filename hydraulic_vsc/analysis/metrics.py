@@ -148,6 +148,26 @@ def compute(t, F, F_d, u, window=1.0):
     }
 
 
+def after_fault(t, F, F_d, onset):
+    """How a run copes with a fault that starts at `onset` [s]: {"fault_peak_N": the largest |F - F_d| from
+    onset on, "recovery_time_s": the time from onset until |F - F_d| is back within BAND of the reference
+    step for good (0 if it never leaves; None if it is outside at the end of the run)}."""
+    t, F, F_d = (np.asarray(a, dtype=float) for a in (t, F, F_d))
+    k = int(np.searchsorted(t, onset - 1e-9))
+    if k >= len(t):
+        raise CosimError(f"metrics: the fault at t = {onset:g} s is after the run's end")
+    error = np.abs(F[k:] - F_d[k:])
+    band = BAND * abs(F_d[-1] - F_d[0])
+    outside = np.flatnonzero(error > band)
+    if not len(outside):
+        recovery = 0.0
+    elif outside[-1] == len(error) - 1:
+        recovery = None
+    else:
+        recovery = float(t[k + outside[-1] + 1] - t[k])
+    return {"fault_peak_N": float(error.max()), "recovery_time_s": recovery}
+
+
 # The project's FMUs' names for the signals the metrics read.
 SIGNALS = {"F": "plant.F", "F_d": "controller.F_d", "u": "controller.u"}
 FORCES = ("plant.F", "controller.F")   # the force as the plant gives it, or as the controller receives it

@@ -63,6 +63,32 @@ def responses(runs, path, title=""):
     return _save(fig, path, plt)
 
 
+def panels(groups, path, title="", columns=3):
+    """F (with F_d) against time in a grid of panels, one per group: groups [(panel title, [(label, Results)])]."""
+    plt = _pyplot()
+    rows = -(-len(groups) // columns)
+    fig, axes = plt.subplots(rows, columns, sharex=True, figsize=(3.2 * columns, 2.3 * rows), squeeze=False)
+    for ax, (name, runs) in zip(axes.flat, groups):
+        for i, (label, res) in enumerate(runs):
+            k = _window(res)
+            ax.plot(res.time[k:], res[force_column(res)][k:], STYLES[i % len(STYLES)], label=label, lw=1.0)
+            if i == 0:
+                ax.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.7, label="F_d")
+        ax.set_title(name, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(groups):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("F [N]", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]", fontsize=8)
+    axes.flat[0].legend(fontsize=6)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, plt)
+
+
 def components(results, path, title=""):
     """F with F_d, and the command's parts u_c (velocity term), u_n (reaching term) and u against time."""
     plt = _pyplot()

@@ -6,9 +6,11 @@ loaded only in the worker, which serves the master's calls over a pipe. A call t
 `timeout` seconds kills the worker; a worker that dies (a segfault, an abort) is reported with its signal.
 """
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 from multiprocessing import Pipe
 from pathlib import Path
 
@@ -26,7 +28,7 @@ class IsolatedFMU(FMU):
         if timeout is not None and not (isinstance(timeout, (int, float)) and 0 < timeout < float("inf")):
             raise CosimError(f"the timeout must be a positive number of seconds (got {timeout!r})")
         self._names, self.timeout = names, timeout
-        self._worker = self._conn = None
+        self._worker = self._conn = self._tmp = None
         self._now = None   # the time of the call in progress, for messages [s]
 
     def instantiate(self, start_time, stop_time):
@@ -34,7 +36,10 @@ class IsolatedFMU(FMU):
         # script again in the worker unless it is guarded by if __name__ == "__main__".
         self._conn, child = Pipe()
         package_root = str(Path(__file__).resolve().parents[2])
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")])}
+        # the worker unzips the FMU under a folder of ours, removed here even when the worker is killed
+        self._tmp = tempfile.mkdtemp(prefix=f"hvsc_worker_{self.path.stem}_")
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")]),
+               "TMPDIR": self._tmp}
         self._worker = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.master.worker", str(child.fileno())],
                                         pass_fds=(child.fileno(),), env=env, stdin=subprocess.DEVNULL)
         child.close()
@@ -102,15 +107,19 @@ class IsolatedFMU(FMU):
         if self._conn is not None:
             self._conn.close()
             self._conn = None
-        if worker is None:
-            return None
-        try:
-            if not kill:
-                return worker.wait(1.0)
-        except subprocess.TimeoutExpired:
-            pass
-        worker.kill()
-        return worker.wait()
+        code = None
+        if worker is not None:
+            try:
+                code = None if kill else worker.wait(1.0)
+            except subprocess.TimeoutExpired:
+                pass
+            if code is None:
+                worker.kill()
+                code = worker.wait()
+        if self._tmp is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+        return code
 
     def free(self):
         """Free the instance in the worker and end the worker; always safe to call."""

@@ -116,7 +116,8 @@ def parser():
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
     r.add_argument("--isolate", action="store_true",
-                   help="run each FMU in a worker process of its own: an FMU that crashes stops the run, not the master")
+                   help="run each FMU in a worker process of its own: an FMU that crashes stops the run, "
+                        "not the master")
     r.add_argument("--timeout", type=_number, metavar="SECONDS",
                    help="stop the run if one FMI call takes longer (the FMU's worker is killed; implies --isolate)")
     r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")

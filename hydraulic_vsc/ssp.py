@@ -183,7 +183,7 @@ def _load(path):
     for comp in system.findall("ssd:Elements/ssd:Component", NS):
         inst, source = comp.get("name"), comp.get("source", "")
         target = (folder / source).resolve()
-        if not source or folder.resolve() not in target.parents:
+        if not source or ":" in source or folder.resolve() not in target.parents:   # ':': a URI scheme or a drive
             raise CosimError(f"{path}: component {inst} has source {source!r} outside the archive")
         fmus[inst] = str(target)
         for p in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/"

@@ -1,4 +1,5 @@
-"""Paths that are not regular files: a device that never ends (/dev/zero), a FIFO nobody writes to. Every command that reads a path refuses them in one line, fast, instead of hanging or eating memory."""
+"""Paths that are not regular files: a device that never ends (/dev/zero), a FIFO nobody writes to. Every
+command that reads a path refuses them in one line, fast, instead of hanging or eating memory."""
 import json
 import os
 import subprocess

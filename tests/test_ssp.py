@@ -155,3 +155,21 @@ def test_a_damaged_archive_is_one_line_of_error(archive, tmp_path, fmu_dir, old,
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(bad), "--build-dir", str(fmu_dir)],
                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert done.returncode == 2 and "is not a valid SSP archive" in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("source", ["ABSOLUTE", "../HydraulicActuator.fmu", "resources/../../x.fmu",
+                                    "file:///etc/passwd"])
+def test_a_component_source_outside_the_archive_is_refused(archive, tmp_path, fmu_dir, source):
+    """The .ssd may name an FMU anywhere; only the archive's own members are loaded (a real FMU at an
+    absolute path included, so that an archive cannot make the master run code from elsewhere)."""
+    source = str(fmu_dir / "HydraulicActuator.fmu") if source == "ABSOLUTE" else source
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(archive) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "SystemStructure.ssd":
+                data = data.replace(b'source="resources/HydraulicActuator.fmu"', f'source="{source}"'.encode())
+                assert source.encode() in data
+            dst.writestr(item, data)
+    with pytest.raises(CosimError, match="outside the archive"):
+        api.load_scenario(str(bad))

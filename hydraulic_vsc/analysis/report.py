@@ -523,8 +523,8 @@ def fault_section(run, figures, facts):
     calm = [name for name in FAULTS if all(by[name, law][1] and by[name, law][1]["recovery_time_s"] == 0.0
                                            for law in LAWS.values())]
     out += ["What the runs show:",
-            f"- After the stiffness jump to 5 k_e the error is {fmt(stiff['constant']['fault_peak_N'])} N. The constant "
-            f"law closes it at about its fixed rate K_sigma = {fmt(K)} N/s (the force falls by {fmt(rate)} N/s over "
+            f"- After the stiffness jump to 5 k_e the error is {fmt(stiff['constant']['fault_peak_N'])} N. "
+            f"The constant law closes it at about its fixed rate K_sigma = {fmt(K)} N/s (the force falls by {fmt(rate)} N/s over "
             "3 s to 5 s) and is still "
             f"{fmt(e_ss('stiffness-stiff')[0])} N off in the last second; the proportional and power laws, whose "
             "reaching rate grows with |sigma|, recover "

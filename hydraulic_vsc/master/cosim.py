@@ -150,9 +150,9 @@ class CoSimulation:
         """fmus: {instance: .fmu path}; connections: [source, dest] pairs or {"from", "to", "factor",
         "offset"} (dest = factor * source + offset, for differing units); names: {instance: {system name:
         the FMU's name}} for FMUs whose variables are named otherwise; events: [{"time": t, "set":
-        {"instance.name": value}}], tunable parameters set at the first exchange at or after t; isolate: each FMU in a worker process of
-        its own (master.isolated), so that a crashing FMU stops the run instead of the master; timeout: seconds
-        one FMI call may take, the FMU being killed after that (implies isolate)."""
+        {"instance.name": value}}], tunable parameters set at the first exchange at or after t; isolate: each FMU
+        in a worker process of its own (master.isolated), so that a crashing FMU stops the run instead of the
+        master; timeout: seconds one FMI call may take, the FMU being killed after that (implies isolate)."""
         names = names or {}
         unknown = set(names) - set(fmus)
         if unknown:

@@ -67,7 +67,7 @@ def _table(a, name, folder):
         raise ValueError(f"signal {name}: interpolation must be linear or hold (got {a['interpolation']!r})")
     path = folder / a["file"]
     if not path.is_file():   # a device or a FIFO would be read for ever
-        raise ValueError(f"signal {name}: table {path} is not a file")
+        raise ValueError(f"signal {name}: cannot read table {path}: not a file")
     try:
         with open(path, newline="") as f:
             rows = [row for row in csv.reader(f) if row and not row[0].lstrip().startswith("#")]

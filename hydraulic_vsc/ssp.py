@@ -16,11 +16,12 @@ import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 from .files import atomic_open
 from .master import FMU, CosimError, parse_value
 from .master.cosim import parse_connection, split, unit_of
+from .master.unzip import unzip
 from .scenario import Scenario
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -139,19 +140,9 @@ def export(scenario, fmus, source, out, parameters=None):
 
 def _extract(path):
     """Unzip an archive into a fresh folder, refusing members that would land outside it."""
-    try:
-        archive = zipfile.ZipFile(path)
-    except (OSError, zipfile.BadZipFile) as e:
-        raise CosimError(f"{path} is not a readable SSP archive ({e})") from None
     folder = Path(tempfile.mkdtemp(prefix="hvsc_ssp_"))
     atexit.register(shutil.rmtree, folder, True)
-    with archive:
-        for member in archive.namelist():
-            p = PurePosixPath(member)
-            if p.is_absolute() or ".." in p.parts or "\\" in member or ":" in member:
-                raise CosimError(f"{path}: refusing member {member!r}, which points outside the archive")
-        archive.extractall(folder)
-    return folder
+    return unzip(path, folder, "SSP archive")
 
 
 def load(path):

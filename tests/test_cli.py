@@ -79,10 +79,11 @@ def test_bad_input_one_line_error(tmp_path, fmu_dir, args, message):
 def test_build_and_info(tmp_path):
     done = cli("build", "--out-dir", "b", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert (tmp_path / "b" / "HydraulicActuator.fmu").is_file() and (tmp_path / "b" / "VSCForceController.fmu").is_file()
+    from hydraulic_vsc.build import FMUS
+    assert sorted(p.name for p in (tmp_path / "b").glob("*.fmu")) == sorted(f"{m}.fmu" for m in FMUS)
     info = cli("info", "b/VSCForceController.fmu", cwd=tmp_path)
     assert info.returncode == 0 and "K_sigma" in info.stdout and "sigma" in info.stdout
-    for fmu in ("HydraulicActuator", "VSCForceController"):
+    for fmu in FMUS:
         check = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", f"b/{fmu}.fmu"],
                                capture_output=True, text=True, cwd=tmp_path)
         assert "No problems found" in check.stdout, check.stdout + check.stderr

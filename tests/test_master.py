@@ -129,3 +129,18 @@ def test_real_time_paces_the_loop_and_counts_overruns(small):
     assert np.array_equal(paced["int.y"], free["int.y"])
     behind = loop(small).run(1e-5, 0.02, real_time=True)
     assert behind.overruns > 100 and behind.worst_late_s > 1e-5
+
+
+@pytest.mark.parametrize("member", ["../escaped.txt", "/tmp/escaped.txt", "resources\\..\\..\\escaped.txt"])
+def test_an_fmu_whose_member_climbs_out_is_refused(small, tmp_path, member):
+    """Zip slip in an FMU: refused when the FMU is unzipped, before any of its code runs; nothing is written."""
+    import zipfile
+    bad = tmp_path / "deep" / "TestGain.fmu"
+    bad.parent.mkdir()
+    with zipfile.ZipFile(small["gain"]) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.namelist():
+            dst.writestr(item, src.read(item))
+        dst.writestr(member, "x")
+    with pytest.raises(CosimError, match="which points outside the archive"):
+        CoSimulation({"g": bad}).run(0.01, 0.1)
+    assert not (tmp_path / "escaped.txt").exists() and not Path("/tmp/escaped.txt").exists()

@@ -8,6 +8,7 @@ from ctypes import byref
 from pathlib import Path
 
 from .errors import CosimError
+from .unzip import unzip
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 ERROR = 3
@@ -93,14 +94,13 @@ def _extracted(path, md):
     """The folder `path` is unzipped to, once per process and version of the file: runs of a sweep in one
     worker then instantiate afresh without unzipping again (an FMU that may be instantiated only once per
     process gets a folder of its own each time). The folders go when the process exits."""
-    from fmpy import extract
     stat = path.stat()
     key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
     once = getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False)
     if key not in _EXTRACTED or once:
         folder = tempfile.mkdtemp(prefix=f"hvsc_{path.stem}_")
         atexit.register(shutil.rmtree, folder, True)
-        extract(str(path), folder)
+        unzip(path, folder, "FMU")
         if once:
             return folder
         _EXTRACTED[key] = folder

@@ -48,6 +48,14 @@ def _count(text):
     return value
 
 
+def _isolation_options(p):
+    p.add_argument("--isolate", action="store_true",
+                   help="run each FMU in a worker process of its own: an FMU that crashes stops the run, "
+                        "not the master")
+    p.add_argument("--timeout", type=_number, metavar="SECONDS",
+                   help="stop the run if one FMI call takes longer (the FMU's worker is killed; implies --isolate)")
+
+
 def _axis(text):
     name, value = _assignment(text)
     values = [v.strip() for v in value.split(",")]
@@ -115,11 +123,7 @@ def parser():
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
-    r.add_argument("--isolate", action="store_true",
-                   help="run each FMU in a worker process of its own: an FMU that crashes stops the run, "
-                        "not the master")
-    r.add_argument("--timeout", type=_number, metavar="SECONDS",
-                   help="stop the run if one FMI call takes longer (the FMU's worker is killed; implies --isolate)")
+    _isolation_options(r)
     r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")
     r.add_argument("--plot", metavar="FILE.png", help="draw F, u_c, u_n and u against time")
 
@@ -136,6 +140,7 @@ def parser():
     w.add_argument("--resume", action="store_true", help="skip the runs OUT_DIR/table.csv already has as done")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
+    _isolation_options(w)
 
     pl = sub.add_parser("plot", help="draw result CSVs, or a sweep's table, as a PNG")
     pl.add_argument("inputs", nargs="+", help="result CSV files, or a sweep's folder or table.csv")
@@ -247,7 +252,7 @@ def cmd_sweep(args):
                                 names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
                                 out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
                                 progress=_progress, executor=client.get_executor() if client else None,
-                                resume=args.resume)
+                                resume=args.resume, isolate=args.isolate, timeout=args.timeout)
     finally:
         if client:
             client.close()

@@ -106,12 +106,12 @@ def split_point(point):
 
 def _run_point(task):
     """Run one grid point, write its CSV, return its table row. Runs in a worker process."""
-    index, scenario, parameters, point, fmus, out, window = task
+    index, scenario, parameters, point, fmus, out, window, isolation = task
     settings, options = split_point(point)
     row = {"run": index, **point, "status": "ok", "error": "", "file": f"{RUNS}/{out.name}"}
     results = None
     try:
-        results = api.run(scenario, set={**parameters, **settings}, swap=fmus, **options)
+        results = api.run(scenario, set={**parameters, **settings}, swap=fmus, **options, **isolation)
     except Interrupted:   # Ctrl-C stops the sweep, not just this run
         raise
     except RunFailed as e:
@@ -131,13 +131,15 @@ def _run_point(task):
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
-        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False):
+        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
+        isolate=False, timeout=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
     executor: a concurrent.futures-style executor to run on instead (e.g. a Dask client's
     get_executor()); its workers need this project installed and the FMUs and out_dir at the same paths.
     resume: keep the runs that out_dir's table already records as done (same settings, status ok).
+    isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
     """
     sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
@@ -156,7 +158,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     except OSError as e:
         raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
     kept = _done_before(out_dir, points) if resume else {}
-    tasks = [(i, sc, parameters, point, fmus, out_dir / RUNS / f"run-{i:03d}.csv", window)
+    isolation = dict(isolate=isolate, timeout=timeout)
+    tasks = [(i, sc, parameters, point, fmus, out_dir / RUNS / f"run-{i:03d}.csv", window, isolation)
              for i, point in enumerate(points) if i not in kept]
     workers = max(1, min(workers or os.cpu_count() or 1, len(tasks) or 1))
     rows = list(kept.values())

@@ -130,3 +130,15 @@ def test_isolated_run_equals_in_process_run_bit_for_bit(fmu_dir):
     assert here.names() == there.names() and here["plant.F"].max() > 10
     for name in here.names():
         assert np.array_equal(here[name], there[name]), name
+
+
+def test_a_sweep_with_isolate_records_the_segfault_and_goes_on(tmp_path, faulty):
+    done = cli("sweep", str(scenario(tmp_path, faulty, 0)), "--vary", "f.mode=0,4,0", "--isolate", "--workers", "1",
+               "--out-dir", "sw", cwd=tmp_path)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    import csv
+    with open(tmp_path / "sw" / "table.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["status"] for r in rows] == ["no metrics", "failed", "no metrics"]   # no F_d: no step metrics
+    assert "(killed by SIGSEGV) during doStep at t = 0.05 s" in rows[1]["error"]
+    assert len((tmp_path / "sw" / "runs" / "run-002.csv").read_text().splitlines()) == 1 + 101   # after the crash

@@ -46,9 +46,10 @@ def whole_process(build_dir, out):
     return best(lambda: subprocess.run(cmd, check=True, capture_output=True))
 
 
-def loop_per_step(build_dir):
-    """(loop [s] for the baseline, number of exchange steps): the stepping loop alone, best of three."""
-    runs = [api.run(build_dir=build_dir) for _ in range(3)]
+def loop_per_step(build_dir, isolate=False):
+    """(loop [s] for the baseline, number of exchange steps): the stepping loop alone, best of three;
+    isolate: each FMU in its worker process (--isolate)."""
+    runs = [api.run(build_dir=build_dir, isolate=isolate) for _ in range(3)]
     return min(r.loop_s for r in runs), len(runs[0].time) - 1
 
 
@@ -164,6 +165,7 @@ def run(build_dir="build"):
         whole = whole_process(build_dir, Path(tmp) / "r.csv")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
         loop, n = loop_per_step(build_dir)
+        isolated, _ = loop_per_step(build_dir, isolate=True)
         res = api.run(build_dir=build_dir)
         calls = fmi_call_costs(build_dir)
         plant_us, law_us = module_costs(res["plant.u"][:-1])
@@ -173,7 +175,9 @@ def run(build_dir="build"):
     per_step = loop / n * 1e6
     lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
               f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 50x), "
-              f"{per_step:.0f} us per exchange step", ""]
+              f"{per_step:.0f} us per exchange step",
+              f"stepping loop with --isolate (each FMU in a worker process): {isolated:.3f} s, "
+              f"{(isolated - loop) / n * 1e6:.0f} us more per exchange step", ""]
     # per step, gauss-seidel: controller setReal, getReal, doStep; plant setReal, getReal, doStep, getReal
     fmi = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
     rest = per_step - fmi - plant_us - law_us

@@ -48,6 +48,13 @@ def test_failed_status_names_fmu_time_and_log(faulty, isolate, mode, status, tex
     assert res.log["f"] == [(status.upper(), text)]
 
 
+@pytest.mark.parametrize("isolate", [False, True])
+def test_a_nan_output_stops_the_run(faulty, isolate):
+    with pytest.raises(RunFailed) as e:
+        CoSimulation({"f": faulty}, parameters={"f.mode": 6}, isolate=isolate).run(0.01, 1.0)
+    assert str(e.value) == "f.y is nan at t = 0.06 s" and len(e.value.results.time) == 6
+
+
 def test_segfault_is_a_message_with_isolate(faulty):
     with pytest.raises(RunFailed) as e:
         CoSimulation({"f": faulty}, parameters={"f.mode": 4}, isolate=True).run(0.01, 1.0)
@@ -122,6 +129,25 @@ def test_worker_dies_with_its_master_even_when_hung(tmp_path, faulty):
     while any(map(_alive, workers)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(map(_alive, workers))
+
+
+def test_a_second_sigterm_ends_a_run_whose_isolated_fmu_hangs(tmp_path, faulty):
+    """The first SIGTERM waits for the exchange in progress, which never ends; the second interrupts the
+    wait: the rows so far are written, marked incomplete, and the hung worker is killed, not left behind."""
+    master = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(scenario(tmp_path, faulty, 5)),
+                               "--isolate", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not _children(master.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = _children(master.pid)
+    time.sleep(1.0)   # let it reach the hang
+    master.send_signal(signal.SIGTERM)
+    time.sleep(0.5)
+    master.send_signal(signal.SIGTERM)
+    _, err = master.communicate(timeout=60)
+    assert master.returncode == 130, err
+    assert (tmp_path / "r.csv").read_text().splitlines()[-1].startswith("# incomplete: interrupted")
+    assert workers and not any(map(_alive, workers))
 
 
 def test_isolated_run_equals_in_process_run_bit_for_bit(fmu_dir):

@@ -17,6 +17,7 @@ from pathlib import Path
 from .errors import CosimError
 from .fmu import FMU
 
+
 class IsolatedFMU(FMU):
     """An FMU (same interface as master.fmu.FMU) whose instance lives in a worker process.
 
@@ -30,20 +31,21 @@ class IsolatedFMU(FMU):
         self._names, self.timeout = names, timeout
         self._worker = self._conn = self._tmp = None
         self._now = None   # the time of the call in progress, for messages [s]
+        self._waiting = False   # a request is out and its reply not read (a Ctrl-C came in between)
 
     def instantiate(self, start_time, stop_time):
-        # A fresh interpreter running this module, not multiprocessing's spawn: that would run the caller's
+        # A fresh interpreter running master.worker, not multiprocessing's spawn: that would run the caller's
         # script again in the worker unless it is guarded by if __name__ == "__main__".
         self._conn, child = Pipe()
         package_root = str(Path(__file__).resolve().parents[2])
         # the worker unzips the FMU under a folder of ours, removed here even when the worker is killed
         self._tmp = tempfile.mkdtemp(prefix=f"hvsc_worker_{self.path.stem}_")
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")]),
-               "TMPDIR": self._tmp}
+        paths = [package_root, *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "TMPDIR": self._tmp}
         self._worker = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.master.worker", str(child.fileno())],
                                         pass_fds=(child.fileno(),), env=env, stdin=subprocess.DEVNULL)
         child.close()
-        self._now = start_time
+        self._now, self._waiting = start_time, False
         self._ask("start", "start", str(self.path), self.instance, self.verbose, self._names)
         self._ask("instantiate", "instantiate", start_time, stop_time)
 
@@ -80,6 +82,7 @@ class IsolatedFMU(FMU):
         if self._conn is None:
             raise CosimError(f"{self.instance}: its worker process is not running")
         when = f" at t = {self._now:.6g} s" if self._now is not None else ""
+        self._waiting = True
         try:
             self._conn.send((what, args, kwargs))
             answered = self._conn.poll(self.timeout)
@@ -96,6 +99,7 @@ class IsolatedFMU(FMU):
             how = f"killed by {signal.Signals(-code).name}" if code is not None and code < 0 else f"exit code {code}"
             raise CosimError(f"{self.instance}: the FMU's worker process died ({how}) during {label}{when}"
                              f"{self._last_log()}") from None
+        self._waiting = False
         self.log.extend(log)
         if not ok:
             raise CosimError(result)
@@ -122,8 +126,9 @@ class IsolatedFMU(FMU):
         return code
 
     def free(self):
-        """Free the instance in the worker and end the worker; always safe to call."""
-        if self._worker is not None and self._worker.poll() is None:
+        """Free the instance in the worker and end the worker; always safe to call. A worker still busy with
+        an interrupted request is killed: it may be hung, and its next reply would be that request's."""
+        if self._worker is not None and self._worker.poll() is None and not self._waiting:
             try:
                 self._ask("freeInstance", "free")
             except CosimError:

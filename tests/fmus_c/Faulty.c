@@ -1,7 +1,9 @@
 /* A C FMU that fails on purpose, for the tests of the master's failure handling: it outputs its time
  * y [s] and, on the first step that ends after fail_at, does what `mode` says: 0 nothing, 1 returns
- * fmi2Discard, 2 fmi2Error, 3 fmi2Fatal, 4 dereferences a null pointer (a segfault), 5 hangs. Value
+ * fmi2Discard, 2 fmi2Error, 3 fmi2Fatal, 4 dereferences a null pointer (a segfault), 5 hangs, 6 outputs
+ * y = NaN. Value
  * references: 0 u [1] input (unused), 1 y [s] output, 2 fail_at [s] parameter, 3 mode parameter. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -84,6 +86,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
         case 3: say(f, fmi2Fatal, "a fatal error on purpose"); return fmi2Fatal;
         case 4: { volatile int *nowhere = NULL; *nowhere = 1; break; }
         case 5: for (;;) pause();
+        case 6: f->time = NAN; return fmi2OK;
         default: break;
         }
     }

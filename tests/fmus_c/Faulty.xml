@@ -12,7 +12,7 @@
     <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous" description="an input, unused"><Real unit="1" start="0"/></ScalarVariable>
     <ScalarVariable name="y" valueReference="1" causality="output" variability="continuous" initial="exact" description="the FMU's time"><Real unit="s" start="0"/></ScalarVariable>
     <ScalarVariable name="fail_at" valueReference="2" causality="parameter" variability="fixed" initial="exact" description="the failure comes on the first step that ends after this time"><Real unit="s" start="0.05"/></ScalarVariable>
-    <ScalarVariable name="mode" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="0 none, 1 discard, 2 error, 3 fatal, 4 segfault, 5 hang"><Integer start="0" min="0" max="5"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="0 none, 1 discard, 2 error, 3 fatal, 4 segfault, 5 hang, 6 NaN output"><Integer start="0" min="0" max="6"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

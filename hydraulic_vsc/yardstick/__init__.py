@@ -20,7 +20,7 @@ def build(name, out_dir, sources=SOURCES):
     out_dir = Path(out_dir)
     binary = out_dir / f"{name}.so"
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-parameter", f"-I{headers}",
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-parameter", f"-I{headers}", f"-I{SOURCES}",
                     str(Path(sources) / f"{name}.c"), "-o", str(binary), "-lm"], check=True, capture_output=True)
     fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as z:

@@ -625,14 +625,14 @@ def summary(facts):
         out.append(f"- The velocity term u_c carries {share['rate']:.0f} times the reaching term u_n (RMS, Fig. 3, "
                    f"rate-form gains); with the printed gains u_n is {1 / share['printed']:.1f} times u_c "
                    "(section 7).")
+    met = facts.get("remedy", [])
+    out.append("- Remedies (section 6): " + ("all targets met by the " + "; ".join(met) if met else
+                                            "no setting meets all targets") + ".")
     count, lost = facts.get("faults", (0, []))
     if count:
         out.append(f"- Faults of the rig (section 8): {count} faults, three laws each; " +
                    (f"some law is still outside 5 % of the step at the end after {', '.join(lost)}" if lost else
                     "every law is back within 5 % of the step after every fault") + ".")
-    met = facts.get("remedy", [])
-    out.append("- Remedies (section 6): " + ("all targets met by the " + "; ".join(met) if met else
-                                            "no setting meets all targets") + ".")
     return out + [""]
 
 

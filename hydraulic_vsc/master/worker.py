@@ -7,9 +7,10 @@ from multiprocessing.connection import Connection
 from .errors import CosimError
 from .fmu import FMU
 
-# What the master asks of a worker; "use" calls one of the accessors the worker made (reader, writer, stepper).
-REQUESTS = ("start", "instantiate", "enter_initialization", "call", "set", "real_reader", "real_writer", "stepper",
-           "use", "free")
+# What the master asks of a worker after "start"; "use" calls one of the accessors the worker made (reader,
+# writer, stepper).
+REQUESTS = ("instantiate", "enter_initialization", "call", "set", "real_reader", "real_writer", "stepper", "use",
+            "free")
 
 
 def _die_with_master():

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from controller import ControllerParameters, control
-from plant import PlantParameters, rhs_of
+from plant import HydraulicActuator, PlantParameters, force, rhs_of
 
 from . import api, build as builder, yardstick
 from .analysis import accuracy
@@ -31,26 +31,26 @@ def cpu():
 
 
 def best(f, repeat=3):
-    """The least wall time [s] of `repeat` calls of f()."""
-    times = []
+    """(the least wall time [s] of `repeat` calls of f(), the last call's result)."""
+    seconds, result = math.inf, None
     for _ in range(repeat):
         t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        result = f()
+        seconds = min(seconds, time.perf_counter() - t)
+    return seconds, result
 
 
 def whole_process(build_dir, out):
     """Wall time [s] of `hydraulic-vsc run` as a fresh process: start, imports, FMU load, run, CSV."""
     cmd = [sys.executable, "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(build_dir), "--out", str(out)]
-    return best(lambda: subprocess.run(cmd, check=True, capture_output=True))
+    return best(lambda: subprocess.run(cmd, check=True, capture_output=True))[0]
 
 
 def loop_per_step(build_dir, isolate=False):
-    """(loop [s] for the baseline, number of exchange steps): the stepping loop alone, best of three;
-    isolate: each FMU in its worker process (--isolate)."""
+    """(loop [s] for the baseline, number of exchange steps, one run's Results): the stepping loop alone,
+    best of three; isolate: each FMU in its worker process (--isolate)."""
     runs = [api.run(build_dir=build_dir, isolate=isolate) for _ in range(3)]
-    return min(r.loop_s for r in runs), len(runs[0].time) - 1
+    return min(r.loop_s for r in runs), len(runs[0].time) - 1, runs[0]
 
 
 def fmi_call_costs(build_dir, n=5000):
@@ -76,7 +76,6 @@ def fmi_call_costs(build_dir, n=5000):
 
 def module_costs(commands, h=0.003):
     """us per 3 ms step of the plant module (the baseline's own commands) and per call of the law."""
-    from plant import HydraulicActuator
     m = HydraulicActuator(PlantParameters())
     t = time.perf_counter()
     for u in commands:
@@ -98,7 +97,7 @@ def rk4_model(substeps):
         y = (0.0, 0.0, p.p_s / 2, p.p_s / 2, 0.0)
         rows, dt = [], h / substeps
         for u in [*us, None]:
-            rows.append([p.A_i * y[2] - p.A_o * y[3], *y])
+            rows.append([force(p, y[2], y[3]), *y])
             if u is None:
                 break
             if not valve_dynamics:
@@ -123,11 +122,7 @@ def integrators(h=0.003, span=0.6):
     designs += [(f"classical RK4, {n} fixed substeps", rk4_model(n)) for n in (3, 6, 12)]
     rows = []
     for name, run in designs:
-        got, seconds = None, math.inf
-        for _ in range(3):
-            t = time.perf_counter()
-            got = run(us, h, True)
-            seconds = min(seconds, time.perf_counter() - t)
+        seconds, got = best(lambda: run(us, h, True))
         err = accuracy.errors(got, ref, True).max() if np.all(np.isfinite(got)) else math.inf
         rows.append((name, err, seconds / len(us) * 1e6))
     return rows
@@ -164,9 +159,8 @@ def run(build_dir="build"):
     with tempfile.TemporaryDirectory() as tmp:
         whole = whole_process(build_dir, Path(tmp) / "r.csv")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
-        loop, n = loop_per_step(build_dir)
-        isolated, _ = loop_per_step(build_dir, isolate=True)
-        res = api.run(build_dir=build_dir)
+        loop, n, res = loop_per_step(build_dir)
+        isolated, _, _ = loop_per_step(build_dir, isolate=True)
         calls = fmi_call_costs(build_dir)
         plant_us, law_us = module_costs(res["plant.u"][:-1])
         ours_alone = plant_only(builder.fmu_path("HydraulicActuator", build_dir))

@@ -141,7 +141,7 @@ def compute(t, F, F_d, u, window=1.0):
         "band_time_s": band,
         "rise_time_s": t90 - t10 if t10 is not None and t90 is not None else None,
         "overshoot_pct": max(0.0, float(np.max(direction * (Fs - target)) / abs(dF) * 100.0)),
-        "steady_state_error_N": float(np.mean(np.abs(Fs[last] - F_d[k0:][last]))),
+        "steady_state_error_N": float(np.mean(np.abs(ss[last]))),
         "chattering_rms_N": rms,
         "chattering_freq_Hz": dominant_frequency(ts[last], rip) if rms > QUIET * abs(dF) else None,
         "control_activity": float(np.sum(np.abs(np.diff(u[k0 - 1:]))) / ts[-1]),

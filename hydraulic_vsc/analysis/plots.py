@@ -17,17 +17,32 @@ def _pyplot():
     return plt
 
 
-def _window(results):
-    """Index from which a figure shows a run: LEAD seconds before the reference step, if it has one."""
+def _view(results):
+    """(index from which a figure shows a run: LEAD seconds before the reference step, if it has one; the
+    force column), or a one-line CosimError if F_d or a force in N is missing."""
     if SIGNALS["F_d"] not in results.columns:
         raise CosimError(f"a figure needs the column {SIGNALS['F_d']} (and the force, plant.F or controller.F)")
-    force_column(results)   # a one-line error if there is no force in N
+    force = force_column(results)
     t = results.time
     try:
         t_start = t[step_index(results[SIGNALS["F_d"]])] - LEAD
     except CosimError:   # no reference step: the whole run
-        return 0
-    return int((t < t_start).sum())
+        return 0, force
+    return int((t < t_start).sum()), force
+
+
+def _force_lines(ax, runs, lw, lw_reference):
+    """F of each run [(label, Results)], in the paper's line styles, and F_d of the first; returns, per run,
+    (time, F, F_d) from the index the figure shows, for further lines."""
+    shown = []
+    for i, (label, res) in enumerate(runs):
+        k, force = _view(res)
+        t, F, F_d = res.time[k:], res[force][k:], res[SIGNALS["F_d"]][k:]
+        ax.plot(t, F, STYLES[i % len(STYLES)], label=label, lw=lw)
+        if i == 0:
+            ax.plot(t, F_d, color="0.5", lw=lw_reference, label="F_d")
+        shown.append((t, F, F_d))
+    return shown
 
 
 def _save(fig, path, plt):
@@ -42,15 +57,8 @@ def responses(runs, path, title=""):
     """F (with F_d) and sigma against time, one line per run; runs: [(label, Results)]."""
     plt = _pyplot()
     fig, (ax_f, ax_s) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6.0))
-    for i, (label, res) in enumerate(runs):
-        k = _window(res)
-        style = STYLES[i % len(STYLES)]
-        F = res[force_column(res)]
-        ax_f.plot(res.time[k:], F[k:], style, label=label, lw=1.2)
-        sigma = F - res[SIGNALS["F_d"]]
-        ax_s.plot(res.time[k:], sigma[k:], style, label=label, lw=1.2)
-        if i == 0:
-            ax_f.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
+    for i, ((label, _), (t, F, F_d)) in enumerate(zip(runs, _force_lines(ax_f, runs, 1.2, 0.8))):
+        ax_s.plot(t, F - F_d, STYLES[i % len(STYLES)], label=label, lw=1.2)
     ax_f.set_ylabel("force F [N]")
     ax_s.set_ylabel("sliding variable sigma = F - F_d [N]")
     ax_s.set_xlabel("time t [s]")
@@ -69,11 +77,7 @@ def panels(groups, path, title="", columns=3):
     rows = -(-len(groups) // columns)
     fig, axes = plt.subplots(rows, columns, sharex=True, figsize=(3.2 * columns, 2.3 * rows), squeeze=False)
     for ax, (name, runs) in zip(axes.flat, groups):
-        for i, (label, res) in enumerate(runs):
-            k = _window(res)
-            ax.plot(res.time[k:], res[force_column(res)][k:], STYLES[i % len(STYLES)], label=label, lw=1.0)
-            if i == 0:
-                ax.plot(res.time[k:], res[SIGNALS["F_d"]][k:], color="0.5", lw=0.7, label="F_d")
+        _force_lines(ax, runs, 1.0, 0.7)
         ax.set_title(name, fontsize=9)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
@@ -95,9 +99,9 @@ def components(results, path, title=""):
     names = [("controller.u_c", "u_c"), ("controller.u_n", "u_n"), (SIGNALS["u"], "u")]
     present = [(c, label) for c, label in names if c in results.columns]
     fig, axes = plt.subplots(1 + len(present), 1, sharex=True, figsize=(7.5, 2.0 + 1.6 * len(present)))
-    k = _window(results)
+    k, force = _view(results)
     t = results.time[k:]
-    axes[0].plot(t, results[force_column(results)][k:], lw=1.2, label="F")
+    axes[0].plot(t, results[force][k:], lw=1.2, label="F")
     axes[0].plot(t, results[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")
     axes[0].set_ylabel("F [N]")
     axes[0].legend(fontsize=8)

@@ -32,8 +32,8 @@ SHORT = {"reaching_time_s": "T_r [s]", "band_time_s": "5 % band [s]", "rise_time
 
 
 def fmt(v):
-    if v is None or v == "":
-        return "never" if v is None else ""
+    if v is None:
+        return "never"
     if isinstance(v, str):
         return v
     return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.2e}"
@@ -41,12 +41,12 @@ def fmt(v):
 
 def table(headers, rows):
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(fmt(c) if not isinstance(c, str) else c for c in r) + " |" for r in rows]
+    lines += ["| " + " | ".join(fmt(c) for c in r) + " |" for r in rows]
     return "\n".join(lines)
 
 
 def controller_of(scenario, point=None):
-    """ControllerParameters of a scenario's controller with a sweep point's values applied."""
+    """ControllerParameters of a scenario's controller with a sweep point's (or table row's) controller.* values applied."""
     values = {**scenario.parameters, **(point or {})}
     return ControllerParameters(**{k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("controller.")})
 
@@ -62,6 +62,7 @@ class Runner:
     def __init__(self, build_dir, workers, progress, say):
         self.build_dir, self.workers, self.progress, self.say = build_dir, workers, progress, say
         self.done = {}
+        self._read = {}   # (scenario, run's file) -> its Results: several sections read the same runs
 
     def __call__(self, name):
         if name not in self.done:
@@ -74,7 +75,10 @@ class Runner:
         return self.done[name]
 
     def results(self, name, row):
-        return api.read_csv(self.done[name][2].parent / row["file"])
+        key = (name, row["file"])
+        if key not in self._read:
+            self._read[key] = api.read_csv(self.done[name][2].parent / row["file"])
+        return self._read[key]
 
 
 # --- 1. the theory check ---------------------------------------------------------------------------------
@@ -267,7 +271,7 @@ def figures_section(run, figures, facts):
         for form in ("printed", "rate"):
             name = f"fig{number}-{form}"
             sc, rows, path = run(name)
-            axes = sweep.axes_of(sweep.read_table(path))
+            axes = sweep.axes_of(rows)
             axis = axes[0] if axes else ""
             image = f"figures/{name}.png"
             if axis:
@@ -313,12 +317,16 @@ def design_rows(run, law):
     for name, model in ((DESIGN[law][0], "design"), ("design-jacobi", "design"), (DESIGN[law][1], "rig")):
         sc, rows, _ = run(name)
         for r in rows:
-            p = controller_of(sc, {k: v for k, v in r.items() if k.startswith("controller.")})
+            p = controller_of(sc, r)
             if p.reaching_law != law:
                 continue
             coupling = r.get("coupling") or sc.coupling
             groups.setdefault((model, coupling), []).append((sc, r, p))
     return groups
+
+
+def misses_text(missed):
+    return ", ".join(SHORT.get(m, m) for m, _ in missed)
 
 
 def gains_text(p, law):
@@ -338,11 +346,11 @@ def design_section(run, facts):
             missed = violations(best)
             summary.append([LAWS[law], model, coupling, gains_text(p, law),
                             *(best.get(m) for m in TARGETS),
-                            "meets all" if not missed else "misses " + ", ".join(SHORT.get(m, m) for m, _ in missed)])
+                            "meets all" if not missed else "misses " + misses_text(missed)])
             for sc_, r, p_ in entries:
+                missed_r = violations(r)
                 full.append([LAWS[law], model, coupling, gains_text(p_, law), *(r.get(m) for m in TARGETS),
-                             r.get("chattering_freq_Hz"), "ok" if not violations(r) else
-                             ", ".join(SHORT.get(m, m) for m, _ in violations(r))])
+                             r.get("chattering_freq_Hz"), misses_text(missed_r) if missed_r else "ok"])
     headers = ["law", "model", "coupling", "gains (rate form)", *(SHORT[m] for m in TARGETS)]
     out += [table([*headers, "verdict"], summary), ""]
     met = [r for r in summary if r[-1] == "meets all"]
@@ -432,11 +440,11 @@ def remedy_section(run, facts):
     for name, model in REMEDIES:
         sc, runs, _ = run(name)
         for r in runs:
-            p = controller_of(sc, {k: v for k, v in r.items() if k.startswith("controller.")})
+            p = controller_of(sc, r)
             missed = violations(r)
             rows.append([model, LAWS[p.reaching_law], gains_text(p, p.reaching_law), p.T_lead * 1e3, p.phi,
                          *(r.get(m) for m in TARGETS),
-                         "meets all" if not missed else ", ".join(SHORT.get(m, m) for m, _ in missed)])
+                         "meets all" if not missed else misses_text(missed)])
             if not missed:
                 facts.setdefault("remedy", []).append(f"{LAWS[p.reaching_law]} law on the {model} model "
                                                       f"(T_lead = {p.T_lead * 1e3:g} ms, phi = {p.phi:g} N)")
@@ -464,7 +472,7 @@ def fault_rows(run, name):
     onset = min((e["time"] for e in sc.events), default=None)
     out = []
     for r in rows:
-        p = controller_of(sc, {k: v for k, v in r.items() if k.startswith("controller.")})
+        p = controller_of(sc, r)
         fault = None
         if onset is not None and r["status"] == "ok":
             res = run.results(f"faults/{name}", r)
@@ -524,8 +532,8 @@ def fault_section(run, figures, facts):
                                            for law in LAWS.values())]
     out += ["What the runs show:",
             f"- After the stiffness jump to 5 k_e the error is {fmt(stiff['constant']['fault_peak_N'])} N. "
-            f"The constant law closes it at about its fixed rate K_sigma = {fmt(K)} N/s (the force falls by {fmt(rate)} N/s over "
-            "3 s to 5 s) and is still "
+            f"The constant law closes it at about its fixed rate K_sigma = {fmt(K)} N/s (the force falls by "
+            f"{fmt(rate)} N/s over 3 s to 5 s) and is still "
             f"{fmt(e_ss('stiffness-stiff')[0])} N off in the last second; the proportional and power laws, whose "
             "reaching rate grows with |sigma|, recover "
             f"({fmt(stiff['constant plus proportional']['recovery_time_s'])} s and "

@@ -7,8 +7,7 @@ scenario event can turn noise or quantisation on part-way through a run.
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
 from hvsc_fmi import DescribedSlave
-from hvsc_plant import Sensor
-from hvsc_plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, SensorParameters
+from hvsc_plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
 
 
 class RigSensor(DescribedSlave):

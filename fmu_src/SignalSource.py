@@ -6,18 +6,13 @@ these. y at a communication point is the signal's value there: after doStep(t, h
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
 from hvsc_fmi import DescribedSlave
-from hvsc_spec.signals import KINDS, make_signal
+from hvsc_spec.signals import CODES, KEYS, make_signal
 
-# type code -> kind, and the Real parameters (the keys of all kinds but table)
-TYPES = {1: "constant", 2: "step", 3: "ramp", 4: "sine"}
+# the Real parameters: the keys of all kinds but table
 REALS = (("value", "constant's value"), ("time", "step's time [s]"), ("initial", "step's or ramp's initial value"),
          ("final", "step's or ramp's final value"), ("start_time", "ramp's or sine's start time [s]"),
          ("duration", "ramp's duration [s]"), ("amplitude", "sine's amplitude"),
          ("frequency", "sine's frequency [Hz]"), ("offset", "sine's offset"), ("phase", "sine's phase [rad]"))
-KEYS = {"constant": ("value",), "step": ("time", "initial", "final"),
-        "ramp": ("start_time", "duration", "initial", "final"),
-        "sine": ("amplitude", "frequency", "offset", "phase", "start_time")}
-assert set(TYPES.values()) <= set(KINDS)
 
 
 class SignalSource(DescribedSlave):
@@ -40,7 +35,7 @@ class SignalSource(DescribedSlave):
         self._start = start_time
 
     def exit_initialization_mode(self):
-        kind = TYPES.get(self.type)
+        kind = CODES.get(self.type)
         try:
             self._f = make_signal({"type": kind, **{k: getattr(self, k) for k in KEYS.get(kind, ())}},
                                   self.instance_name)

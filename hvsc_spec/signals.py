@@ -17,7 +17,9 @@ from pathlib import Path
 import numpy as np
 
 KINDS = ("constant", "step", "ramp", "sine", "table")
-_KEYS = {
+# the SignalSource FMU's `type` codes (a table signal has none: it needs its file)
+CODES = {1: "constant", 2: "step", 3: "ramp", 4: "sine"}
+KEYS = {   # kind -> {key: default, None if required}
     "constant": {"value": None},
     "step": {"time": None, "initial": 0.0, "final": None},
     "ramp": {"start_time": None, "duration": None, "initial": 0.0, "final": None},
@@ -28,14 +30,14 @@ _KEYS = {
 
 def make_signal(spec, name, folder=Path(".")):
     """A function t -> value from a signal spec; ValueError names `name` and what is wrong."""
-    if not isinstance(spec, dict) or not isinstance(spec.get("type"), str) or spec["type"] not in _KEYS:
-        raise ValueError(f"signal {name}: needs a 'type' of {', '.join(_KEYS)} (got {spec!r})")
+    if not isinstance(spec, dict) or not isinstance(spec.get("type"), str) or spec["type"] not in KEYS:
+        raise ValueError(f"signal {name}: needs a 'type' of {', '.join(KEYS)} (got {spec!r})")
     kind = spec["type"]
-    unknown = set(spec) - set(_KEYS[kind]) - {"type"}
+    unknown = set(spec) - set(KEYS[kind]) - {"type"}
     if unknown:
         raise ValueError(f"signal {name}: unknown key(s) {', '.join(sorted(unknown))} for a {kind}")
     a = {}
-    for key, default in _KEYS[kind].items():
+    for key, default in KEYS[kind].items():
         value = spec.get(key, default)
         if value is None:
             raise ValueError(f"signal {name}: a {kind} needs '{key}'")

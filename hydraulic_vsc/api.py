@@ -55,7 +55,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     seconds an FMI call may take before its FMU is killed (implies isolate).
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
                           parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
@@ -81,7 +81,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
 def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):
     """Write a scenario, with its FMUs, as an SSP 1.0 archive (see hydraulic_vsc.ssp); return its path."""
     from . import ssp
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = load_scenario(scenario)
     sc = dataclasses.replace(sc, connections=scaled(sc.connections, scale), names=merge_names(sc.names, names))
     source = builder.ensure_built(build_dir, ["SignalSource"])["SignalSource"][0]
     return ssp.export(sc, resolve_fmus(sc, swap, build_dir), source, out, parameters=set)

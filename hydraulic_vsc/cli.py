@@ -15,6 +15,7 @@ from . import api, build as builder, sweep
 from .analysis import metrics, plots
 from .files import atomic_open
 from .master import COUPLINGS, FMU, CosimError, Interrupted, RunFailed, request_stop
+from .scenario import BASELINE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -89,6 +90,11 @@ def _scale(args):
         except ValueError:
             raise CosimError(f"--scale {name}={text}: expected FACTOR or FACTOR,OFFSET") from None
     return scale
+
+
+def _system(args):
+    """The keyword arguments of api.run, sweep.run and api.export_ssp that _system_options gives."""
+    return dict(set=dict(args.set), swap=_swap(args), names=_names(args), scale=_scale(args), build_dir=args.build_dir)
 
 
 def _swap(args):
@@ -184,9 +190,8 @@ def cmd_build(args):
 def cmd_run(args):
     started = time.perf_counter()
     try:
-        results = api.run(args.scenario, set=dict(args.set), swap=_swap(args), names=_names(args),
-                          scale=_scale(args), step=args.step, stop_time=args.stop_time, coupling=args.coupling,
-                          build_dir=args.build_dir, verbose=args.verbose, real_time=args.real_time,
+        results = api.run(args.scenario, **_system(args), step=args.step, stop_time=args.stop_time,
+                          coupling=args.coupling, verbose=args.verbose, real_time=args.real_time,
                           stream_to=args.out, isolate=args.isolate, timeout=args.timeout)
     except RunFailed as e:
         if len(e.results.time):
@@ -206,7 +211,7 @@ def cmd_run(args):
             json.dump(values, f, indent=2)
             f.write("\n")
     if args.plot:
-        plots.components(results, args.plot, title=args.scenario or "baseline")
+        plots.components(results, args.plot, title=args.scenario or BASELINE)
     print(summary(results, args, elapsed, values))
 
 
@@ -248,10 +253,8 @@ def dask_client(address):
 def cmd_sweep(args):
     client = dask_client(args.dask) if args.dask else None
     try:
-        rows, table = sweep.run(args.scenario, vary=dict(args.vary), set=dict(args.set), swap=_swap(args),
-                                names=_names(args), scale=_scale(args), sample=args.sample or 0, seed=args.seed,
-                                out_dir=args.out_dir, workers=args.workers, build_dir=args.build_dir,
-                                progress=_progress, executor=client.get_executor() if client else None,
+        rows, table = sweep.run(args.scenario, vary=dict(args.vary), **_system(args), sample=args.sample or 0,
+                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress, executor=client.get_executor() if client else None,
                                 resume=args.resume, isolate=args.isolate, timeout=args.timeout)
     finally:
         if client:
@@ -260,7 +263,7 @@ def cmd_sweep(args):
     for r in failed:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
     if args.plot:
-        sweep.plot(table, args.plot, title=args.scenario or "baseline")
+        sweep.plot(table, args.plot, title=args.scenario or BASELINE)
     print(f"{len(rows)} runs, {len(rows) - len(failed)} ok; table in {table}")
     if failed:
         raise RunFailed(f"{len(failed)} of {len(rows)} runs failed (see {table})", None)
@@ -288,8 +291,7 @@ def cmd_bench(args):
 
 
 def cmd_export_ssp(args):
-    path = api.export_ssp(args.scenario, args.out, set=dict(args.set), swap=_swap(args), names=_names(args),
-                          scale=_scale(args), build_dir=args.build_dir)
+    path = api.export_ssp(args.scenario, args.out, **_system(args))
     print(f"wrote {path}")
 
 

@@ -60,9 +60,9 @@ class StreamingCSV:
         self._guard(append)
 
     def close(self, complete=True, reason=""):
-        """Give the file its final name; False if no row was ever written (nothing to keep)."""
+        """Give the file its final name (nothing happens if no row was ever written)."""
         if self.file is None:
-            return False
+            return
 
         def finish():
             if not complete:
@@ -71,7 +71,6 @@ class StreamingCSV:
             self.file = None
             os.replace(self.tmp, self.path)
         self._guard(finish)
-        return True
 
     def discard(self):
         if self.file is not None:

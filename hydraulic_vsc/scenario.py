@@ -50,7 +50,9 @@ def shipped():
 
 def load(name_or_path=None):
     """A scenario from a JSON file or an SSP archive (.ssp), or a shipped one by name (default: the paper's
-    baseline step test)."""
+    baseline step test); a Scenario is returned as it is."""
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
     if str(name_or_path or "").lower().endswith(".ssp"):
         from . import ssp   # ssp builds Scenarios: imported here to keep the modules' order one-way
         return ssp.load(name_or_path)

@@ -10,10 +10,7 @@ signal at t_k, so every master sees the inputs our master's signals give. The ex
 name maps travel in an annotation of type ANNOTATION, which `hydraulic-vsc run system.ssp` reads and
 other masters ignore. SSD names are the FMUs' own variable names.
 """
-import atexit
 import json
-import shutil
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -21,8 +18,9 @@ from pathlib import Path
 from .files import atomic_open
 from .master import FMU, CosimError, parse_value
 from .master.cosim import parse_connection, split, unit_of
-from .master.unzip import unzip
+from .master.unzip import unzip_to_temp
 from .scenario import Scenario
+from hvsc_spec.signals import CODES
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -46,7 +44,7 @@ def source_name(dest):
 
 def source_parameters(spec, dest):
     """{parameter: value} of a SignalSource FMU for a scenario signal spec."""
-    codes = {"constant": 1, "step": 2, "ramp": 3, "sine": 4}
+    codes = {kind: code for code, kind in CODES.items()}
     if not isinstance(spec, dict) or spec.get("type") not in codes:
         raise CosimError(f"signal {dest}: a {spec.get('type') if isinstance(spec, dict) else spec!r} signal "
                          f"cannot be exported to SSP (constant, step, ramp and sine can)")
@@ -138,13 +136,6 @@ def export(scenario, fmus, source, out, parameters=None):
     return Path(out)
 
 
-def _extract(path):
-    """Unzip an archive into a fresh folder, refusing members that would land outside it."""
-    folder = Path(tempfile.mkdtemp(prefix="hvsc_ssp_"))
-    atexit.register(shutil.rmtree, folder, True)
-    return unzip(path, folder, "SSP archive")
-
-
 def load(path):
     """A Scenario from an SSP archive (SystemStructure.ssd and resources/)."""
     if not Path(path).is_file():   # a device or a FIFO would be read for ever
@@ -156,7 +147,7 @@ def load(path):
 
 
 def _load(path):
-    folder = _extract(path)
+    folder = unzip_to_temp(path, "hvsc_ssp_", "SSP archive")
     try:
         root = ET.parse(folder / "SystemStructure.ssd").getroot()
     except (OSError, ET.ParseError) as e:

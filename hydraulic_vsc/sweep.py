@@ -23,7 +23,6 @@ from . import api
 from .analysis import metrics
 from .files import atomic_open
 from .master import COUPLINGS, CoSimulation, CosimError, Interrupted, RunFailed, check_time_grid, stop_requested
-from .scenario import Scenario
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
 TABLE = "table.csv"
@@ -141,17 +140,20 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     resume: keep the runs that out_dir's table already records as done (same settings, status ok).
     isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
     """
-    sc = scenario if isinstance(scenario, Scenario) else api.load_scenario(scenario)
+    sc = api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = dataclasses.replace(sc, names=api.merge_names(sc.names, names),
                              connections=api.scaled(sc.connections, scale))
     parameters = {**sc.parameters, **(set or {})}
+    system = None
     for point in points:   # bad names and values fail here, in one line, before any run starts
         settings, options = split_point(point)
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
-        CoSimulation(fmus, sc.connections, sc.signals, {**parameters, **settings}, folder=sc.folder,
-                     names=sc.names, events=sc.events)
+        # the system is checked once; the points differ only in their parameters
+        system = system or CoSimulation(fmus, sc.connections, sc.signals, folder=sc.folder, names=sc.names,
+                                        events=sc.events)
+        system.checked({**parameters, **settings})
     out_dir = Path(out_dir)
     try:
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
@@ -179,6 +181,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                     f.cancel()
                 break
 
+    broken = None
     try:
         if executor is not None:
             collect(executor)
@@ -192,12 +195,12 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     except Interrupted:
         pass
     except BrokenProcessPool as e:   # a worker died (an FMU crashed the process): keep the table of those done
-        rows.sort(key=lambda r: r["run"])
-        table = write_table(rows, list(points[0]), out_dir / TABLE)
-        raise RunFailed(f"a worker process died ({e}); {len(rows)} of {len(tasks)} runs done, table {table}",
-                        None) from None
+        broken = e
     rows.sort(key=lambda r: r["run"])
     table = write_table(rows, list(points[0]), out_dir / TABLE)
+    if broken is not None:
+        raise RunFailed(f"a worker process died ({broken}); {len(rows)} of {len(tasks)} runs done, table {table}",
+                        None)
     if len(rows) < total:
         raise Interrupted(f"interrupted after {len(rows)} of {total} runs; their table is {table} "
                           f"(sweep --resume goes on)", None)

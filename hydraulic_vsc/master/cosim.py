@@ -19,6 +19,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -157,11 +158,8 @@ class CoSimulation:
         unknown = set(names) - set(fmus)
         if unknown:
             raise CosimError(f"name map for unknown instance(s) {', '.join(sorted(unknown))}")
-        if isolate or timeout is not None:
-            self.fmus = {name: IsolatedFMU(path, name, verbose, names.get(name), timeout)
-                         for name, path in fmus.items()}
-        else:
-            self.fmus = {name: FMU(path, name, verbose, names.get(name)) for name, path in fmus.items()}
+        load = partial(IsolatedFMU, timeout=timeout) if isolate or timeout is not None else FMU
+        self.fmus = {name: load(path, name, verbose, names.get(name)) for name, path in fmus.items()}
         self.connections, self.scaling = [], {}
         driven = {}
         for connection in connections:
@@ -212,15 +210,21 @@ class CoSimulation:
                     raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
             self.events.append((float(event["time"]), changes))
         self.events.sort(key=lambda e: e[0])
-        self.parameters = {}
+        self.parameters = self.checked(parameters)
+
+    def checked(self, parameters):
+        """{"instance.name": value} typed by the FMUs' model descriptions; CosimError naming the first that
+        is unknown, a constant, of the wrong type or out of range."""
+        typed = {}
         for name, value in (parameters or {}).items():
             var = self._var(name, ("parameter", "input"))
             if var.variability == "constant":
                 raise CosimError(f"{name} is a constant and cannot be set")
             try:
-                self.parameters[name] = parse_value(value, var)
+                typed[name] = parse_value(value, var)
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
+        return typed
 
     def _conversion(self, source, dest, unit_a, unit_b):
         """(factor, offset) from unit_a to unit_b by the FMUs' BaseUnit definitions, or None."""

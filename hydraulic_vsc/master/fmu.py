@@ -1,14 +1,11 @@
 """One FMI 2.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
-import atexit
 import math
-import shutil
-import tempfile
 import zipfile
 from ctypes import byref
 from pathlib import Path
 
 from .errors import CosimError
-from .unzip import unzip
+from .unzip import unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 ERROR = 3
@@ -98,9 +95,7 @@ def _extracted(path, md):
     key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
     once = getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False)
     if key not in _EXTRACTED or once:
-        folder = tempfile.mkdtemp(prefix=f"hvsc_{path.stem}_")
-        atexit.register(shutil.rmtree, folder, True)
-        unzip(path, folder, "FMU")
+        folder = str(unzip_to_temp(path, f"hvsc_{path.stem}_", "FMU"))
         if once:
             return folder
         _EXTRACTED[key] = folder

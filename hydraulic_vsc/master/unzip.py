@@ -1,6 +1,9 @@
 """Unzipping FMUs and SSP archives without letting a member land outside the target folder (zip slip)."""
+import atexit
+import shutil
+import tempfile
 import zipfile
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
 
 from .errors import CosimError
 
@@ -19,3 +22,10 @@ def unzip(path, folder, what):
                 raise CosimError(f"{path}: refusing member {member!r}, which points outside the archive")
         archive.extractall(folder)
     return folder
+
+
+def unzip_to_temp(path, prefix, what):
+    """unzip() into a fresh temporary folder named with `prefix`, removed when the process exits."""
+    folder = Path(tempfile.mkdtemp(prefix=prefix))
+    atexit.register(shutil.rmtree, folder, True)
+    return unzip(path, folder, what)

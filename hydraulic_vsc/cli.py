@@ -254,8 +254,8 @@ def cmd_sweep(args):
     client = dask_client(args.dask) if args.dask else None
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **_system(args), sample=args.sample or 0,
-                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress, executor=client.get_executor() if client else None,
-                                resume=args.resume, isolate=args.isolate, timeout=args.timeout)
+                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress,
+                                executor=client.get_executor() if client else None, resume=args.resume, isolate=args.isolate, timeout=args.timeout)
     finally:
         if client:
             client.close()

@@ -46,7 +46,8 @@ def table(headers, rows):
 
 
 def controller_of(scenario, point=None):
-    """ControllerParameters of a scenario's controller with a sweep point's (or table row's) controller.* values applied."""
+    """ControllerParameters of a scenario's controller with the controller.* values of a sweep point (or a
+    table row) applied."""
     values = {**scenario.parameters, **(point or {})}
     return ControllerParameters(**{k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("controller.")})
 

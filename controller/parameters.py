@@ -5,7 +5,7 @@ the plant's, which is how a robustness study mistunes the controller.
 """
 from dataclasses import dataclass
 
-from hvsc_spec import PSI, check_fields, param as _p
+from ..hvsc_spec import PSI, check_fields, param as _p
 
 CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER = 1, 2, 3
 RATE_FORM, PRINTED_FORM = 1, 2

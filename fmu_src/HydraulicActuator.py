@@ -1,9 +1,9 @@
-"""FMI 2.0 co-simulation wrapper of the actuator model: maps FMI variables to hvsc_plant, nothing more."""
+"""FMI 2.0 co-simulation wrapper of the actuator model: maps FMI variables to hvsc_model.plant, nothing more."""
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 from pythonfmu.enums import Fmi2Status
 
 from hvsc_fmi import DescribedSlave
-from hvsc_plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
+from hvsc_model.plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
 from hvsc_plant_slot import PlantSlot
 
 

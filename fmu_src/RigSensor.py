@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation wrapper of the rig's sensors (hvsc_plant.sensor): maps FMI variables to the model.
+"""FMI 2.0 co-simulation wrapper of the rig's sensors (hvsc_model.plant.sensor): maps FMI variables to the model.
 
 The measurements are functions of the current inputs (direct feedthrough): placed between the plant and the
 controller, the sample at t_k reaches the controller at t_k. All parameters but the seed are tunable, so a
@@ -7,7 +7,7 @@ scenario event can turn noise or quantisation on part-way through a run.
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
 from hvsc_fmi import DescribedSlave
-from hvsc_plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
+from hvsc_model.plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
 
 
 class RigSensor(DescribedSlave):

@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation signal source: y(t) of one of the master's signal types (hvsc_spec.signals).
+"""FMI 2.0 co-simulation signal source: y(t) of one of the master's signal types (hvsc_model.hvsc_spec.signals).
 
 SSP 1.0 systems have no signal sources, so an exported system carries each scenario signal as one of
 these. y at a communication point is the signal's value there: after doStep(t, h), y = f(t + h).
@@ -6,7 +6,7 @@ these. y at a communication point is the signal's value there: after doStep(t, h
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
 from hvsc_fmi import DescribedSlave
-from hvsc_spec.signals import CODES, KEYS, make_signal
+from hvsc_model.hvsc_spec.signals import CODES, KEYS, make_signal
 
 # the Real parameters: the keys of all kinds but table
 REALS = (("value", "constant's value"), ("time", "step's time [s]"), ("initial", "step's or ramp's initial value"),

@@ -1,11 +1,11 @@
-"""FMI 2.0 co-simulation wrapper of the VSC force control law: maps FMI variables to hvsc_controller.
+"""FMI 2.0 co-simulation wrapper of the VSC force control law: maps FMI variables to hvsc_model.controller.
 
 The outputs are functions of the current inputs (direct feedthrough, declared in ModelStructure):
 the master samples the measurements at t_k and the command u_k is held over [t_k, t_k + h).
 """
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
-from hvsc_controller import ControllerParameters, Slope, control
+from hvsc_model.controller import ControllerParameters, Slope, control
 from hvsc_fmi import DescribedSlave
 
 INPUTS = (("F", "N", "measured hydraulic force"),

@@ -11,7 +11,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
 
 from hvsc_guard import guard
-from hvsc_spec import BASE_UNITS
+from hvsc_model.hvsc_spec import BASE_UNITS
 
 _TYPES = {float: Real, int: Integer, bool: Boolean}
 

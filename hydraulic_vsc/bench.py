@@ -10,8 +10,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from controller import ControllerParameters, control
-from plant import HydraulicActuator, PlantParameters, force, rhs_of
+from .controller import ControllerParameters, control
+from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
 from . import api, build as builder, yardstick
 from .analysis import accuracy

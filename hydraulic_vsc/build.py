@@ -1,9 +1,11 @@
 """Build the project's FMUs with pythonfmu: the plant, the controller, the rig's sensors, and a signal source
 exported to other masters (SSP).
 
-Each FMU bundles its wrapper script, the wrapper helpers (hvsc_fmi, hvsc_spec) and its model package
-under a private name (plant -> hvsc_plant, controller -> hvsc_controller): FMUs share sys.modules
-within a process, and a user's own pythonfmu FMU may well have a module called `controller`.
+Each FMU bundles its wrapper script, the wrapper helpers (hvsc_fmi, hvsc_guard, hvsc_plant_slot) and the
+model packages (hydraulic_vsc.plant, .controller, .hvsc_spec) as one package under a private name,
+`hvsc_model`: FMUs share sys.modules within a process, and a user's own pythonfmu FMU may well have a module
+called `controller`. Every FMU carries the whole of hvsc_model, so whichever of them a process loads first
+provides the package the others find (the model packages import each other relatively).
 """
 import importlib.util
 import os
@@ -17,15 +19,12 @@ from pathlib import Path
 
 from .master import CosimError
 
-# model identifier -> the package it wraps (its name in the source tree, its name inside the FMU), if any
-FMUS = {
-    "HydraulicActuator": ("plant", "hvsc_plant"),
-    "VSCForceController": ("controller", "hvsc_controller"),
-    "RigSensor": ("plant", "hvsc_plant"),
-    "SignalSource": (None, None),
-}
+# the model identifiers of the FMI 2.0 FMUs, each built from fmu_src/<model>.py
+FMUS = ("HydraulicActuator", "VSCForceController", "RigSensor", "SignalSource")
 # FMI 3.0 builds (pythonfmu3, an optional dependency), from fmu_src/fmi3/, into OUT_DIR/fmi3/
-FMUS3 = {"HydraulicActuator3": ("plant", "hvsc_plant")}
+FMUS3 = ("HydraulicActuator3",)
+BUNDLED = "hvsc_model"                           # the model packages' name inside an FMU
+MODEL_PACKAGES = ("plant", "controller", "hvsc_spec")  # subpackages of hydraulic_vsc, bundled in every FMU
 
 
 def _package_dir(name):
@@ -36,10 +35,9 @@ def _package_dir(name):
 def sources(model, fmi=2):
     """The source files an FMU is built from (for the freshness check): script, helpers, packages."""
     fmu_src = _package_dir("hydraulic_vsc.fmu_src")
-    package, _ = (FMUS if fmi == 2 else FMUS3)[model]
     files = [fmu_src / f"{model}.py" if fmi == 2 else fmu_src / "fmi3" / f"{model}.py", *_helpers(fmi)]
-    for folder in ([_package_dir(package)] if package else []) + [_package_dir("hvsc_spec")]:
-        files += sorted(folder.glob("*.py"))
+    for package in MODEL_PACKAGES:
+        files += sorted(_package_dir(f"hydraulic_vsc.{package}").glob("*.py"))
     return files + ([fmu_src / "shim" / "hvsc_shim.c"] if fmi == 2 else [])
 
 
@@ -66,7 +64,6 @@ def build(model, out_dir="build", fmi=2):
         raise CosimError(f"unknown FMI {fmi} FMU '{model}' (the project builds {', '.join(table)})")
     if fmi == 3 and importlib.util.find_spec("pythonfmu3") is None:
         raise CosimError("FMI 3.0 FMUs need pythonfmu3: pip install pythonfmu3")
-    package, private = table[model]
     target = fmu_path(model, out_dir, fmi)
     target.parent.mkdir(parents=True, exist_ok=True)
     script, helpers = sources(model, fmi)[0], _helpers(fmi)
@@ -76,12 +73,8 @@ def build(model, out_dir="build", fmi=2):
         shutil.copy2(script, stage)
         for helper in helpers:
             shutil.copy2(helper, stage)
-        ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-        extra = [str(stage / h.name) for h in helpers] + [str(stage / "hvsc_spec")]
-        shutil.copytree(_package_dir("hvsc_spec"), stage / "hvsc_spec", ignore=ignore)
-        if package:
-            shutil.copytree(_package_dir(package), stage / private, ignore=ignore)
-            extra.append(str(stage / private))
+        stage_model_packages(stage)
+        extra = [str(stage / h.name) for h in helpers] + [str(stage / BUNDLED)]
         made = Path(tmp) / "out"
         builder = "pythonfmu" if fmi == 2 else "pythonfmu3"
         cmd = [sys.executable, "-m", builder, "build", "-f", str(stage / script.name), "-d", str(made), *extra]
@@ -97,6 +90,17 @@ def build(model, out_dir="build", fmi=2):
             shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target
+
+
+def stage_model_packages(stage):
+    """stage/hvsc_model/: the model packages as one private package, ready for `pythonfmu build`."""
+    bundle = Path(stage) / BUNDLED
+    bundle.mkdir()
+    (bundle / "__init__.py").write_text('"""hydraulic_vsc\'s model packages, bundled in an FMU."""\n')
+    for package in MODEL_PACKAGES:
+        shutil.copytree(_package_dir(f"hydraulic_vsc.{package}"), bundle / package,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    return bundle
 
 
 def python_config(wrapper):

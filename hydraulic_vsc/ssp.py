@@ -20,7 +20,7 @@ from .master import FMU, CosimError, parse_value
 from .master.cosim import parse_connection, split, unit_of
 from .master.unzip import unzip_to_temp
 from .scenario import Scenario
-from hvsc_spec.signals import CODES
+from .hvsc_spec.signals import CODES
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",

@@ -1,11 +1,11 @@
 """Parameters of the electro-hydraulic actuator, named and valued as in Table 1 of the paper.
 
-Each field carries its unit, description and admissible range (hvsc_spec), read by the FMU's
+Each field carries its unit, description and admissible range (..hvsc_spec), read by the FMU's
 model description and by the checks at initialization.
 """
 from dataclasses import dataclass
 
-from hvsc_spec import PSI, check_fields, param as _p
+from ..hvsc_spec import PSI, check_fields, param as _p
 
 
 @dataclass

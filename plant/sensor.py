@@ -5,7 +5,7 @@ import math
 import random
 from dataclasses import dataclass
 
-from hvsc_spec import check_fields, param as _p
+from ..hvsc_spec import check_fields, param as _p
 
 DESCRIPTION = ("Force and velocity sensors of the rig: white noise, quantisation, and a velocity from a "
                "differentiated position encoder")

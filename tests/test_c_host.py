@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from controller import ControllerParameters, control
-from plant import HydraulicActuator, PlantParameters
+from hydraulic_vsc.controller import ControllerParameters, control
+from hydraulic_vsc.plant import HydraulicActuator, PlantParameters
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 CLEAN = {"PATH": "/usr/bin:/bin"}   # no PYTHONPATH, VIRTUAL_ENV, PYTHONHOME or LD_PRELOAD

@@ -152,3 +152,18 @@ def test_rows_are_written_as_the_run_goes_and_a_killed_run_leaves_no_final_file(
     lines = (tmp_path / ".r.csv.partial").read_text().splitlines()
     assert lines[0].startswith("time,") and len(lines) > 500
     assert len(lines[1].split(",")) == len(lines[0].split(","))
+
+
+def test_the_wheel_installs_one_top_level_name(tmp_path):
+    """pip puts only hydraulic_vsc into site-packages: the model folders go inside its namespace, not beside it."""
+    import zipfile
+    root = Path(__file__).parent.parent
+    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                           "-w", str(tmp_path), str(root)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    wheel, = tmp_path.glob("hydraulic_vsc-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
+    assert top == {"hydraulic_vsc"}
+    for module in ("plant/model.py", "controller/law.py", "hvsc_spec/signals.py", "fmu_src/hvsc_fmi.py"):
+        assert f"hydraulic_vsc/{module}" in names

@@ -39,8 +39,8 @@ def direct_loop(h, stop, t_step, controller, valve_dynamics, events=(), sensor=N
     events: [(time, "plant.NAME" or "sensor.NAME", value)], applied at the first exchange at or after the time
     (plant.valve_stuck sets the model's stuck); sensor: SensorParameters fields, to measure F and v through
     the rig's sensors."""
-    from controller import ControllerParameters, Slope, control
-    from plant import HydraulicActuator, PlantParameters, Sensor, SensorParameters
+    from hydraulic_vsc.controller import ControllerParameters, Slope, control
+    from hydraulic_vsc.plant import HydraulicActuator, PlantParameters, Sensor, SensorParameters
     plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
     meter = Sensor(SensorParameters(**sensor)) if sensor is not None else None
     p, slope = ControllerParameters(**controller), Slope()

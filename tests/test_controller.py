@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from controller import ControllerParameters, Slope, control, gamma, reaching_time, xi
-from plant import PlantParameters, derivatives
+from hydraulic_vsc.controller import ControllerParameters, Slope, control, gamma, reaching_time, xi
+from hydraulic_vsc.plant import PlantParameters, derivatives
 
 G = 0.61 * 2.75e-2 * math.sqrt(2 / 847)
 A = 6.33e-4

@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hydraulic_vsc.analysis import delay_model
-from plant import PlantParameters
+from hydraulic_vsc.plant import PlantParameters
 
 
 @pytest.mark.parametrize("K, T", [(2000.0, 0.33), (500.0, 8.1), (64000.0, 8.1), (1000.0, 0.05)])

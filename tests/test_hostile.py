@@ -55,7 +55,7 @@ def test_a_value_is_typed_and_in_range_or_refused(value, var):
                                         "amplitude", "frequency", "offset", "phase", "file", "interpolation"]),
                        st.sampled_from(["constant", "step", "ramp", "sine", "table", "x"]) | JSON, max_size=6))
 def test_a_signal_is_a_finite_function_or_refused(tmp_path, spec):
-    from hvsc_spec.signals import make_signal
+    from hydraulic_vsc.hvsc_spec.signals import make_signal
     try:
         f = make_signal(spec, "plant.u", tmp_path)
     except ValueError as e:

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hydraulic_vsc import build
 from hydraulic_vsc.master import CoSimulation, CosimError, RunFailed
-from hvsc_spec.signals import make_signal
+from hydraulic_vsc.hvsc_spec.signals import make_signal
 
 HERE = Path(__file__).parent
 HELPERS = [HERE.parent / "fmu_src" / "hvsc_fmi.py", HERE.parent / "fmu_src" / "hvsc_guard.py"]
@@ -19,8 +20,7 @@ def small(tmp_path_factory):
     out, stage = tmp_path_factory.mktemp("small"), tmp_path_factory.mktemp("stage")
     for helper in HELPERS:  # pythonfmu imports the script from its own folder while building
         shutil.copy(helper, stage)
-    shutil.copytree(HERE.parent / "hvsc_spec", stage / "hvsc_spec", ignore=shutil.ignore_patterns("__pycache__"))
-    extra = [str(stage / h.name) for h in HELPERS] + [str(stage / "hvsc_spec")]
+    extra = [str(stage / h.name) for h in HELPERS] + [str(build.stage_model_packages(stage))]
     for name in ("TestIntegrator", "TestGain", "TestFailing"):
         shutil.copy(HERE / "fmus" / f"{name}.py", stage)
         subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),

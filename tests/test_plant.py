@@ -6,7 +6,7 @@ import pytest
 
 from hydraulic_vsc.analysis import accuracy
 from hydraulic_vsc.master import FMU
-from plant import HydraulicActuator, PlantParameters, derivatives, signed_root
+from hydraulic_vsc.plant import HydraulicActuator, PlantParameters, derivatives, signed_root
 
 P = PlantParameters()
 
@@ -133,7 +133,7 @@ def test_saturation_for_seconds_stays_finite_and_physical(u, valve_dynamics):
 
 def test_spool_travel_limit_and_a_stuck_spool():
     """k_sp u within +-x_sp_max; a stuck spool does not move, with or without valve dynamics."""
-    from plant import spool_target
+    from hydraulic_vsc.plant import spool_target
     p = PlantParameters(x_sp_max=1e-4)
     assert spool_target(p, 0.5) == pytest.approx(0.5 * 12e-5) and spool_target(p, 2.0) == 1e-4
     assert spool_target(p, -3.0) == -1e-4

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from plant import Sensor, SensorParameters, quantise
+from hydraulic_vsc.plant import Sensor, SensorParameters, quantise
 
 
 @pytest.mark.parametrize("value,q,expected", [(0.74, 0.5, 0.5), (0.75, 0.5, 1.0), (-0.75, 0.5, -1.0),

@@ -1,4 +1,4 @@
-"""FMI 3.0 co-simulation wrapper of the actuator model (pythonfmu3): the same hvsc_plant as the FMI 2.0 FMU,
+"""FMI 3.0 co-simulation wrapper of the actuator model (pythonfmu3): the same hvsc_model.plant as the FMI 2.0 FMU,
 the same variables, units and dependencies. Its own model name: pythonfmu and pythonfmu3 FMUs share
 sys.modules in a process, and a script module called HydraulicActuator would shadow the FMI 2.0 one."""
 from dataclasses import fields
@@ -7,9 +7,9 @@ from pythonfmu3 import (Boolean, DefaultExperiment, Fmi3Causality as C, Fmi3Slav
                         Float64)
 
 from hvsc_guard import guard
-from hvsc_plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
+from hvsc_model.plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
 from hvsc_plant_slot import PlantSlot
-from hvsc_spec import BASE_UNITS
+from hvsc_model.hvsc_spec import BASE_UNITS
 
 
 class HydraulicActuator3(PlantSlot, Fmi3Slave):

@@ -6,7 +6,7 @@ errors are per output, as a fraction of that output's range over the reference r
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from plant import HydraulicActuator, PlantParameters, derivatives, force
+from ..plant import HydraulicActuator, PlantParameters, derivatives, force
 
 COLUMNS = ("F", "x", "v", "p_i", "p_o", "x_sp")
 

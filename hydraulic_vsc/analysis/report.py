@@ -12,8 +12,8 @@ from typing import Callable
 
 import numpy as np
 
-from controller import ControllerParameters, reaching_time
-from plant import PlantParameters
+from ..controller import ControllerParameters, reaching_time
+from ..plant import PlantParameters
 
 from .. import api, sweep
 from ..files import atomic_open

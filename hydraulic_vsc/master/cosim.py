@@ -27,7 +27,7 @@ import numpy as np
 from .errors import CosimError
 from .fmu import FMU, parse_value
 from .isolated import IsolatedFMU
-from hvsc_spec.signals import make_signal
+from ..hvsc_spec.signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 FLUSH_EVERY = 500   # exchanges between writes to a sink

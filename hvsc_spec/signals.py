@@ -6,8 +6,9 @@ A signal is given as data, e.g. {"type": "step", "time": 5, "initial": 0, "final
     step      time, initial, final                  (final from t >= time on)
     ramp      start_time, duration, initial, final  (linear in between)
     sine      amplitude, frequency [Hz], offset, phase [rad], start_time (offset before start_time)
-    table     file (CSV with header time,value, times increasing), interpolation linear | hold,
-              relative to the scenario's folder; held constant outside its time range
+    table     file (CSV with header time,value; a time given twice is a jump, the later row holding from
+              then on), interpolation linear | hold, relative to the scenario's folder; held constant
+              outside its time range
 """
 import csv
 import math
@@ -64,21 +65,57 @@ def make_signal(spec, name, folder=Path(".")):
     return _table(a, name, Path(folder))
 
 
-def _table(a, name, folder):
-    if a["interpolation"] not in ("linear", "hold"):
-        raise ValueError(f"signal {name}: interpolation must be linear or hold (got {a['interpolation']!r})")
-    path = folder / a["file"]
+def read_table(path):
+    """(column names, times, [values of each column]) of a CSV table whose first column is time: a header
+    row, then numbers; '#' lines are comments. Times may repeat (a jump: the value just before it, then the
+    value from then on, as the FMI cross-check's _in.csv files write it) but never decrease. ValueError
+    saying what is wrong."""
+    path = Path(path)
     if not path.is_file():   # a device or a FIFO would be read for ever
-        raise ValueError(f"signal {name}: cannot read table {path}: not a file")
+        raise ValueError(f"cannot read table {path}: not a file")
     try:
         with open(path, newline="") as f:
             rows = [row for row in csv.reader(f) if row and not row[0].lstrip().startswith("#")]
-        times, values = np.array([[float(x) for x in row[:2]] for row in rows[1:]]).T
+        header = [h.strip().strip('"') for h in rows[0]]
+        data = np.array([[float(x) for x in row] for row in rows[1:]], ndmin=2)
+        if len(header) < 2 or not len(rows[1:]) or data.shape[1] != len(header):
+            raise ValueError("a header of time and at least one column, then rows of as many numbers")
     except (OSError, ValueError, IndexError) as e:
-        raise ValueError(f"signal {name}: cannot read table {path} as CSV with header time,value ({e})") from None
-    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))) or np.any(np.diff(times) <= 0):
-        raise ValueError(f"signal {name}: table {path} needs finite values and increasing times")
-    if a["interpolation"] == "linear":
-        return lambda t: float(np.interp(t, times, values))
-    tl, vl = times.tolist(), values.tolist()
-    return lambda t: vl[max(bisect_right(tl, t) - 1, 0)]
+        raise ValueError(f"cannot read table {path} as CSV with a header row ({e})") from None
+    times = data[:, 0]
+    if not np.all(np.isfinite(data)) or np.any(np.diff(times) < 0):
+        raise ValueError(f"table {path} needs finite values and times that do not decrease")
+    return header, times, [data[:, i] for i in range(1, data.shape[1])]
+
+
+def sampler(times, values, linear):
+    """A function t -> the table's value: linear between rows, or held from each row to the next; at a
+    repeated time the later row holds from that time on; the first and last values hold outside."""
+    tl, vl, last = [float(t) for t in times], [float(v) for v in values], len(times) - 1
+
+    def hold(t):
+        return vl[max(bisect_right(tl, t) - 1, 0)]
+
+    def interpolate(t):
+        i = bisect_right(tl, t) - 1   # the last row at or before t: t_i <= t < t_(i+1)
+        if i < 0:
+            return vl[0]
+        if i == last or t == tl[i]:
+            return vl[i]
+        return (vl[i + 1] - vl[i]) / (tl[i + 1] - tl[i]) * (t - tl[i]) + vl[i]
+    f = interpolate if linear else hold
+    f.values = vl   # every value it gives at a row (for a check of their type)
+    return f
+
+
+def _table(a, name, folder):
+    if a["interpolation"] not in ("linear", "hold"):
+        raise ValueError(f"signal {name}: interpolation must be linear or hold (got {a['interpolation']!r})")
+    try:
+        header, times, columns = read_table(folder / a["file"])
+        if len(columns) != 1:
+            raise ValueError(f"table {folder / a['file']} has {len(columns)} value columns; a signal takes one "
+                             f"(header time,value)")
+    except ValueError as e:
+        raise ValueError(f"signal {name}: {e}") from None
+    return sampler(times, columns[0], a["interpolation"] == "linear")

@@ -60,8 +60,8 @@ def fmi_call_costs(build_dir, n=5000):
     try:
         fmu.enter_initialization()
         fmu.call("exitInitializationMode")
-        read, step = fmu.real_reader(["y"]), fmu.stepper()
-        write = fmu.real_writer(["value"])   # a parameter: the cost of a set, not its effect
+        read, step = fmu.reader(["y"]), fmu.stepper()
+        write = fmu.writer(["value"])   # a parameter: the cost of a set, not its effect
         costs = {}
         for name, f in (("getReal", read), ("setReal", lambda: write([0.0])),
                         ("doStep", lambda: step(0.0, 0.003))):

@@ -61,14 +61,6 @@ def test_order_follows_feedthrough_not_listing(small):
     assert sim.feedthrough_order() == ["gain", "int"]
 
 
-def test_algebraic_loop_is_refused(small):
-    g2 = CoSimulation({"a": small["gain"], "b": small["gain"]}, [("a.y", "b.x"), ("b.y", "a.x")])
-    with pytest.raises(CosimError, match="algebraic loop"):
-        g2.run(0.01, 0.1, coupling="gauss-seidel")
-    CoSimulation({"a": small["gain"], "b": small["gain"]}, [("a.y", "b.x"), ("b.y", "a.x")]).run(
-        0.01, 0.1, coupling="jacobi")
-
-
 @pytest.mark.parametrize("mode,status,text", [(1, "discard", "cannot step to 0.06"), (2, "fatal", "boom at 0.06")])
 def test_failing_fmu_stops_with_its_message_and_keeps_rows(small, mode, status, text):
     sim = CoSimulation({"f": small["failing"]}, parameters={"f.mode": mode})

@@ -69,7 +69,7 @@ def test_fmu_matches_model(fmu_dir):
         fmu.call("enterInitializationMode")
         fmu.call("exitInitializationMode")
         names = ["F", "x", "v", "p_i", "p_o", "x_sp"]
-        read, write, step = fmu.real_reader(names), fmu.real_writer(["u"]), fmu.stepper()
+        read, write, step = fmu.reader(names), fmu.writer(["u"]), fmu.stepper()
         rows = [read()]
         for k, u in enumerate(us):
             write([u])

@@ -1,9 +1,9 @@
-"""One FMI 2.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
-import math
+"""One FMI 2.0 or 3.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
 import zipfile
 from ctypes import byref
 from pathlib import Path
 
+from . import typed
 from .errors import CosimError
 from .unzip import unzip_to_temp
 
@@ -11,49 +11,6 @@ _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 ERROR = 3
 
 
-def parse_value(text_or_value, var):
-    """Convert a value (a string from the command line, or a JSON value) to the variable's FMI type.
-
-    Raises ValueError naming the variable, for a wrong type, a non-finite Real or a value outside
-    the variable's declared min/max.
-    """
-    name = var.name
-    v = text_or_value
-    if var.type == "Boolean":
-        if isinstance(v, bool):
-            return v
-        if isinstance(v, str) and v.strip().lower() in ("true", "1", "false", "0"):
-            return v.strip().lower() in ("true", "1")
-        if isinstance(v, int) and v in (0, 1):
-            return bool(v)
-        raise ValueError(f"{name} is Boolean: give true or false (got {v!r})")
-    if var.type == "Integer":
-        try:
-            if isinstance(v, bool) or (isinstance(v, float) and not v.is_integer()):
-                raise ValueError
-            value = int(v) if not isinstance(v, str) else int(v.strip())
-        except (ValueError, TypeError, OverflowError):
-            raise ValueError(f"{name} is Integer: give a whole number (got {v!r})") from None
-    elif var.type == "Real":
-        try:
-            if isinstance(v, bool):
-                raise ValueError
-            value = float(v)
-        except (ValueError, TypeError):
-            raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite (got {v!r})")
-    else:
-        raise ValueError(f"{name} has type {var.type}, which this master does not set")
-    if var.min is not None and value < float(var.min):
-        raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
-    if var.max is not None and value > float(var.max):
-        raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
-    return value
-
-
-_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}   # FMI 3.0 type -> the FMI 2.0 name the master uses
-_FMI3_CALLS = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 _INSTANCES = {}   # instance name -> FMU, for the logger
 _CALLBACKS = []
 
@@ -125,9 +82,9 @@ class FMU:
             raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 or 3.0 co-simulation FMU "
                              f"(fmiVersion {self.md.fmiVersion})")
         self.fmi3 = self.md.fmiVersion == "3.0"
-        if self.fmi3:   # the master speaks FMI 2.0's type names; FMI 3.0's are mapped to them
+        if self.fmi3:   # the master speaks FMI 2.0's names for Float64 and Int32 (typed.FAMILY for the others)
             for v in self.md.modelVariables:
-                v.type = _FMI3_TYPES.get(v.type, v.type)
+                v.type = typed.FMI3_AS_FMI2.get(v.type, v.type)
         own = {v.name for v in self.md.modelVariables}
         names = dict(names or {})
         if len(set(names.values())) < len(names):
@@ -143,6 +100,9 @@ class FMU:
         self._system_name = lambda name: system.get(name, name)
         self.variables = {self._system_name(v.name): v for v in self.md.modelVariables}
         self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
+        experiment = self.md.defaultExperiment
+        self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
+        self.declared_feedthrough = None   # None: as ModelStructure says; False: no output depends on inputs
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance
@@ -161,11 +121,14 @@ class FMU:
         return [self._system_name(v.name) for v in self.md.modelVariables if v.causality == causality]
 
     def feedthrough(self):
-        """{output name: set of input names it depends on directly}, from ModelStructure.
+        """{output name: set of input names it depends on directly}, from ModelStructure, or as the user
+        stated (declared_feedthrough False: none; True: every output on every input).
 
         An output without a dependencies attribute depends on every input (FMI 2.0, 5.2.8).
         """
         inputs = set(self.names("input"))
+        if self.declared_feedthrough is not None:
+            return {name: set(inputs) if self.declared_feedthrough else set() for name in self.names("output")}
         deps = {}
         for unknown in self.md.outputs:
             d = unknown.dependencies
@@ -182,10 +145,13 @@ class FMU:
         if self.verbose:
             print(f"[{self.instance}] {label}: {message}", flush=True)
 
-    def instantiate(self, start_time, stop_time):
+    def instantiate(self, start_time, stop_time, tolerance=None):
+        """Instantiate and set up the experiment; tolerance: the relative tolerance for setupExperiment
+        (FMI 3.0: enterInitializationMode), None for the model description's DefaultExperiment one."""
         self._unzipped = _extracted(self.path, self.md)
         _INSTANCES[self.instance] = self
         self._start, self._stop = start_time, stop_time
+        self._tolerance = tolerance if tolerance is not None else self.default_tolerance
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
         try:
@@ -203,11 +169,13 @@ class FMU:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
         if not self.fmi3:
-            self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
+            self.call("setupExperiment", tolerance=self._tolerance, startTime=start_time, stopTime=stop_time,
+                      time=start_time)
 
     def enter_initialization(self):
         if self.fmi3:
-            self.call("enterInitializationMode", startTime=self._start, stopTime=self._stop, time=self._start)
+            self.call("enterInitializationMode", tolerance=self._tolerance, startTime=self._start, stopTime=self._stop,
+                      time=self._start)
         else:
             self.call("enterInitializationMode", time=self._start)
 
@@ -229,52 +197,24 @@ class FMU:
         return self._guarded(lambda *a, **k: getattr(self._slave, function)(*a, **k), function, time)(*args, **kwargs)
 
     def set(self, names, values, time=None):
-        """Set variables by name; values must already have the variables' types (see parse_value)."""
+        """Set variables by name; values must already have the variables' types (see typed.parse_value)."""
         groups = {}
         for name, value in zip(names, values):
             var = self.variables[name]
-            groups.setdefault(var.type, ([], []))
-            groups[var.type][0].append(var.valueReference)
-            groups[var.type][1].append(value)
-        for typ, (vrs, vals) in groups.items():
-            self.call(f"set{_FMI3_CALLS.get(typ, typ) if self.fmi3 else typ}", vrs, vals, time=time)
+            vrs, vals = groups.setdefault(typed.call_type(var, self.fmi3), ([], []))
+            vrs.append(var.valueReference)
+            vals.append(value)
+        for kind, (vrs, vals) in groups.items():
+            self.call(f"set{kind}", vrs, vals, time=time)
 
-    def real_reader(self, names):
-        """A function of no arguments returning the current values of the Real variables `names`.
+    def reader(self, names):
+        """A function of no arguments returning the current values of the numeric variables `names` (a list,
+        Booleans as 0/1); its ctypes arrays are made once: the reader is called at every exchange step."""
+        return self._guarded(typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3), "get")
 
-        The ctypes arrays are made once: the reader is called at every exchange step.
-        """
-        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
-        n = len(names)
-        vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
-        values = (fmi2Real * n)()   # the same C types as fmi3ValueReference and fmi3Float64
-        get, count = self._real_call("Get", n)
-        component = self._slave.component
-
-        def read():
-            get(component, vrs, n, values, *count)
-            return values[:]
-        return self._guarded(read, "getReal")
-
-    def real_writer(self, names):
-        """A function taking a sequence of values for the Real variables `names`, made once like real_reader."""
-        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
-        n = len(names)
-        vrs = (fmi2ValueReference * n)(*(self.variables[x].valueReference for x in names))
-        values = (fmi2Real * n)()
-        put, count = self._real_call("Set", n)
-        component = self._slave.component
-
-        def write(new):
-            values[:] = new
-            put(component, vrs, n, values, *count)
-        return self._guarded(write, "setReal")
-
-    def _real_call(self, kind, n):
-        """fmi2GetReal / fmi2SetReal, or FMI 3.0's Float64 twins with the argument they add (nValues = n)."""
-        if self.fmi3:
-            return getattr(self._slave, f"fmi3{kind}Float64"), (n,)
-        return getattr(self._slave, f"fmi2{kind}Real"), ()
+    def writer(self, names):
+        """A function taking a sequence of numbers for the variables `names`, made once like reader."""
+        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3), "set")
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h."""

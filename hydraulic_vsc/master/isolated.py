@@ -33,7 +33,7 @@ class IsolatedFMU(FMU):
         self._now = None   # the time of the call in progress, for messages [s]
         self._waiting = False   # a request is out and its reply not read (a Ctrl-C came in between)
 
-    def instantiate(self, start_time, stop_time):
+    def instantiate(self, start_time, stop_time, tolerance=None):
         # A fresh interpreter running master.worker, not multiprocessing's spawn: that would run the caller's
         # script again in the worker unless it is guarded by if __name__ == "__main__".
         self._conn, child = Pipe()
@@ -47,7 +47,7 @@ class IsolatedFMU(FMU):
         child.close()
         self._now, self._waiting = start_time, False
         self._ask("start", "start", str(self.path), self.instance, self.verbose, self._names)
-        self._ask("instantiate", "instantiate", start_time, stop_time)
+        self._ask("instantiate", "instantiate", start_time, stop_time, tolerance)
 
     def enter_initialization(self):
         self._ask("enterInitializationMode", "enter_initialization")
@@ -60,13 +60,13 @@ class IsolatedFMU(FMU):
         self._now = time
         self._ask("set", "set", names, values, time=time)
 
-    def real_reader(self, names):
-        handle = self._ask("getReal", "real_reader", names)
-        return lambda: self._ask("getReal", "use", handle)
+    def reader(self, names):
+        handle = self._ask("get", "reader", names)
+        return lambda: self._ask("get", "use", handle)
 
-    def real_writer(self, names):
-        handle = self._ask("setReal", "real_writer", names)
-        return lambda values: self._ask("setReal", "use", handle, list(values))
+    def writer(self, names):
+        handle = self._ask("set", "writer", names)
+        return lambda values: self._ask("set", "use", handle, list(values))
 
     def stepper(self):
         handle = self._ask("doStep", "stepper")

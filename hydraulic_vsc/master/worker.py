@@ -9,7 +9,7 @@ from .fmu import FMU
 
 # What the master asks of a worker after "start"; "use" calls one of the accessors the worker made (reader,
 # writer, stepper).
-REQUESTS = ("instantiate", "enter_initialization", "call", "set", "real_reader", "real_writer", "stepper", "use",
+REQUESTS = ("instantiate", "enter_initialization", "call", "set", "reader", "writer", "stepper", "use",
             "free")
 
 
@@ -44,7 +44,7 @@ def serve(conn):
         try:
             if what not in REQUESTS:
                 raise CosimError(f"{instance}: the worker does not know the request {what!r}")
-            if what in ("real_reader", "real_writer", "stepper"):
+            if what in ("reader", "writer", "stepper"):
                 accessors.append(getattr(fmu, what)(*args))
                 reply = (True, len(accessors) - 1)
             elif what == "use":

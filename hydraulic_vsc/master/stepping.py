@@ -1,0 +1,213 @@
+"""The exchange loop of a CoSimulation: initialization, the visits of each exchange point (with algebraic
+loops iterated), the steps, the rows recorded.
+
+Everything an exchange needs is made before the first one: per FMU a reader of its recorded outputs and a
+writer of its driven inputs over ctypes arrays (master.typed), and per input where its value comes from.
+"""
+import math
+import time
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from .errors import CosimError
+from .results import _STOP, Interrupted, Results, RunFailed
+from .typed import NUMERIC, family
+
+FLUSH_EVERY = 500   # exchanges between writes to a sink
+
+
+class _Port(NamedTuple):
+    """One FMU as the stepping loop sees it: column indices, ready-made FMI accessors."""
+    inputs: list        # column index of each driven input
+    sources: list       # for each driven input: a column index (connection) or a function of t (signal)
+    write: Callable     # sets the driven inputs, or None
+    outputs: slice      # the FMU's output columns, or None
+    read: Callable      # reads the outputs, or None
+    feeds: bool         # gauss-seidel: some output depends directly on inputs, read it again after setting them
+    step: Callable      # doStep(t, h)
+
+
+class _Loop(NamedTuple):
+    """An algebraic loop: its members' ports, visited in turn until the values on its connections settle."""
+    description: str
+    ports: list
+    watched: list       # column indices of the loop's connection sources
+    scales: list        # for each: its nominal value (1 if none is declared), the floor of the relative test
+
+
+def recorded(fmu, causality):
+    """The FMU's variables of a causality that the results record (numbers; Strings are left out)."""
+    return [x for x in fmu.names(causality) if family(fmu.variables[x]) in NUMERIC]
+
+
+def run(system, stages, n, h, t0, stop_time, coupling, real_time=False, sink=None, tolerance=None,
+        loop_tolerance=1e-10, loop_passes=100):
+    """Run the exchanges of `system` (a CoSimulation) over n steps of h; Results or RunFailed."""
+    columns, ports, order = [], [], [inst for stage in stages for inst in stage.members]
+    for inst in order:
+        fmu = system.fmus[inst]
+        fmu.instantiate(t0, stop_time, tolerance)
+        ins, outs = recorded(fmu, "input"), recorded(fmu, "output")
+        ports.append((inst, ins, outs))
+        columns += [f"{inst}.{x}" for x in ins + outs]
+    index = {name: i for i, name in enumerate(columns)}
+    values = [0.0] * len(columns)
+    rows = np.empty((n + 1, len(columns)))
+    times = t0 + h * np.arange(n + 1)
+    state = dict(recorded=0, sent=0)
+
+    def flush():   # the rows not yet given to the sink
+        if sink is not None and state["recorded"] > state["sent"]:
+            sink.write(times[state["sent"]:state["recorded"]], rows[state["sent"]:state["recorded"]])
+            state["sent"] = state["recorded"]
+
+    def results(complete, error):
+        k = state["recorded"] if not complete else n + 1
+        return Results(times[:k], {c: rows[:k, i].copy() for i, c in enumerate(columns)}, complete, error,
+                       {name: list(fmu.log) for name, fmu in system.fmus.items()},
+                       {c: system.unit(c) for c in columns}, loops=[],
+                       unrecorded=[f"{inst}.{x}" for inst in order for x in system.fmus[inst].names("output")
+                                   if f"{inst}.{x}" not in index])
+    try:
+        plan = _initialize(system, ports, coupling, index, values, t0)
+        by_instance = dict(zip(order, plan))
+        # jacobi's stages are the FMUs as listed, without loops: every output is a step old
+        visits = [_loop(s, [by_instance[m] for m in s.members], index, system) if s.loop else
+                  by_instance[s.members[0]] for s in stages]
+        loops = [v for v in visits if isinstance(v, _Loop)]
+        most = {v.description: 0 for v in loops}
+        for p in plan:
+            if p.read:
+                values[p.outputs] = p.read()
+        # a direct-feedthrough FMU read again before any user takes its outputs needs no read after doStep;
+        # a loop's members are read after it, their outputs being the loop's first guess
+        in_loop = {id(p) for v in loops for p in v.ports}
+        reading = [p for p, later in zip(plan, system.users_later(order))
+                   if p.read and not (p.feeds and later and id(p) not in in_loop)]
+
+        def read(p, t):
+            values[p.outputs] = p.read()
+            if not math.isfinite(sum(values[p.outputs])):
+                bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
+                raise CosimError(f"{bad} is {values[index[bad]]} at t = {t:.6g} s")
+
+        def visit(p, t):
+            if p.write:
+                new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
+                p.write(new)
+                for i, v in zip(p.inputs, new):
+                    values[i] = v
+
+        def solve(loop, t):
+            """Visit the loop's members until no value on its connections changes by more than
+            loop_tolerance (relative, or of the nominal value); the number of passes."""
+            for passes in range(1, loop_passes + 1):
+                before = [values[i] for i in loop.watched]
+                for p in loop.ports:
+                    visit(p, t)
+                    if p.read:
+                        read(p, t)
+                change = max((abs(values[i] - b) / max(abs(values[i]), abs(b), s)
+                              for i, b, s in zip(loop.watched, before, loop.scales)), default=0.0)
+                if change <= loop_tolerance:
+                    return passes
+            raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: "
+                             f"a relative change of {change:.3g} after {loop_passes} passes "
+                             f"(tolerance {loop_tolerance:g})")
+
+        started = time.perf_counter()
+        overruns, worst = 0, 0.0
+        if sink is not None:
+            sink.start(["time", *columns])
+        events = list(system.events)
+        for k in range(n + 1):
+            t = t0 + k * h
+            if _STOP.is_set():
+                _STOP.clear()   # consumed: this run stops, a later one in the process runs
+                raise KeyboardInterrupt
+            while events and events[0][0] <= t + 1e-9 * h:
+                for name, value in events.pop(0)[1].items():
+                    inst, var = name.split(".", 1)
+                    system.fmus[inst].set([var], [value], time=t)
+            if real_time:
+                late = time.perf_counter() - (started + k * h)
+                if late < 0:
+                    time.sleep(-late)
+                elif late > h:
+                    overruns, worst = overruns + 1, max(worst, late)
+            for p in visits:
+                if p.__class__ is _Loop:
+                    passes = solve(p, t)
+                    if passes > most[p.description]:
+                        most[p.description] = passes
+                    continue
+                visit(p, t)
+                if p.feeds:
+                    read(p, t)
+            rows[k] = values
+            state["recorded"] = k + 1
+            if state["recorded"] - state["sent"] >= FLUSH_EVERY or k == n:
+                flush()
+            if k == n:
+                break
+            for p in plan:
+                p.step(t, h)
+            for p in reading:
+                read(p, t + h)
+    except CosimError as e:
+        flush()
+        raise RunFailed(str(e), results(False, str(e))) from None
+    except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
+        flush()
+        last = f" after t = {times[state['recorded'] - 1]:.6g} s" if state["recorded"] else ""
+        raise Interrupted(f"interrupted{last}", results(False, "interrupted")) from None
+    out = results(True, "")
+    out.loop_s = time.perf_counter() - started
+    out.overruns, out.worst_late_s = overruns, worst
+    out.loops = list(most.items())
+    return out
+
+
+def _initialize(system, ports, coupling, index, values, t0):
+    """Parameters, initialization mode, the driven inputs' first values; a _Port per FMU."""
+    plan = []
+    for inst, ins, outs in ports:
+        fmu = system.fmus[inst]
+        own = {var: value for name, value in system.parameters.items()
+               for i, var in [name.split(".", 1)] if i == inst}
+        fmu.set(list(own), list(own.values()), time=t0)
+        fmu.enter_initialization()
+        driven = [x for x in ins if f"{inst}.{x}" in system.signals or f"{inst}.{x}" in system.source_of]
+        # a column index for a connected input, a function of t for a signal or a scaled connection
+        sources = [system.source(f"{inst}.{x}", index, values) for x in driven]
+        fmu.set(driven, [_typed(values[i] if isinstance(i, int) else i(t0), fmu.variables[x])
+                         for i, x in zip(sources, driven)], time=t0)
+        fmu.call("exitInitializationMode", time=t0)
+        free_inputs = [x for x in ins if x not in driven]
+        if free_inputs:  # undriven inputs keep their start values; record them once
+            for x, v in zip(free_inputs, fmu.reader(free_inputs)()):
+                values[index[f"{inst}.{x}"]] = v
+        outputs = slice(index[f"{inst}.{outs[0]}"], index[f"{inst}.{outs[-1]}"] + 1) if outs else None
+        plan.append(_Port(
+            inputs=[index[f"{inst}.{x}"] for x in driven], sources=sources,
+            write=fmu.writer(driven) if driven else None,
+            outputs=outputs, read=fmu.reader(outs) if outs else None,
+            feeds=coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs),
+            step=fmu.stepper()))
+    return plan
+
+
+def _typed(value, var):
+    """A number for fmu.set in initialization mode: Integers and Booleans as Python ints and bools."""
+    kind = family(var)
+    return value if kind == "Real" else bool(value) if kind == "Boolean" else int(value)
+
+
+def _loop(stage, ports, index, system):
+    watched = sorted({index[source] for source, _ in stage.connections})
+    scales = []
+    for i in watched:
+        nominal = getattr(system.variable(list(index)[i]), "nominal", None)
+        scales.append(abs(float(nominal)) if nominal not in (None, "") and float(nominal) != 0 else 1.0)
+    return _Loop(stage.describe(), ports, watched, scales)

@@ -1,0 +1,173 @@
+"""Typed variable access: FMI 2.0's Real, Integer, Boolean, Enumeration and String, FMI 3.0's Float32/64,
+(U)Int8..64, Boolean, Enumeration and String; values parsed for a variable's type, and readers and writers
+over preallocated ctypes arrays, made once and called at every exchange step.
+
+The master records and connects numbers: Integers, Enumerations and Booleans (as 0/1) travel as Python
+numbers in the stepping loop and the results; Strings are parameters only (fmpy's simulate_fmu records no
+String outputs either).
+"""
+import math
+
+# FMI 3.0's types -> the family the master treats them as (FMI 2.0's names are their own family)
+FAMILY = {"Real": "Real", "Float32": "Real", "Float64": "Real", "Integer": "Integer", "Enumeration": "Enumeration",
+          "Boolean": "Boolean", "String": "String",
+          **{f"{u}Int{bits}": "Integer" for u in ("", "U") for bits in (8, 16, 32, 64)}}
+NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")   # the families that are connected and recorded
+# The FMI 2.0 type names the master uses for FMI 3.0's Float64 and Int32 (the other FMI 3.0 names stay)
+FMI3_AS_FMI2 = {"Float64": "Real", "Int32": "Integer"}
+_FMI3_CALLS = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int64"}
+_FMI2_CALLS = {"Enumeration": "Integer"}
+
+
+def family(var):
+    """The variable's type family (Real, Integer, Enumeration, Boolean, String), None for Binary or Clock."""
+    return FAMILY.get(var.type)
+
+
+def call_type(var, fmi3):
+    """The type in the name of the FMI get/set function for the variable (fmi2GetInteger, fmi3SetInt64...)."""
+    return (_FMI3_CALLS if fmi3 else _FMI2_CALLS).get(var.type, var.type)
+
+
+def ctype(kind, fmi3):
+    """The ctypes type of a value of the call type `kind`."""
+    if fmi3:
+        from fmpy import fmi3 as module
+        return getattr(module, f"fmi3{kind}")
+    from fmpy import fmi2 as module
+    return getattr(module, f"fmi2{kind}")
+
+
+def _enumeration_items(var):
+    items = getattr(var.declaredType, "items", None) or []
+    return {item.name: int(item.value) for item in items}
+
+
+def parse_value(text_or_value, var):
+    """Convert a value (a string from the command line, or a JSON value) to the variable's FMI type.
+
+    Raises ValueError naming the variable, for a wrong type, a non-finite Real, a value outside the
+    variable's declared min/max, or an Enumeration value that is none of its items (by name or number).
+    """
+    name, v, kind = var.name, text_or_value, family(var)
+    if kind == "String":
+        if not isinstance(v, str):
+            raise ValueError(f"{name} is String: give a string (got {v!r})")
+        return v
+    if kind == "Boolean":
+        if isinstance(v, bool):
+            return v
+        if isinstance(v, str) and v.strip().lower() in ("true", "1", "false", "0"):
+            return v.strip().lower() in ("true", "1")
+        if isinstance(v, (int, float)) and v in (0, 1):
+            return bool(v)
+        raise ValueError(f"{name} is Boolean: give true or false (got {v!r})")
+    if kind == "Enumeration":
+        items = _enumeration_items(var)
+        if isinstance(v, str) and v.strip() in items:
+            return items[v.strip()]
+    if kind in ("Integer", "Enumeration"):
+        try:
+            if isinstance(v, bool) or (isinstance(v, float) and not v.is_integer()):
+                raise ValueError
+            value = int(v) if not isinstance(v, str) else int(v.strip())
+        except (ValueError, TypeError, OverflowError):
+            raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})") from None
+        items = _enumeration_items(var) if kind == "Enumeration" else None
+        if items and value not in items.values():
+            raise ValueError(f"{name} is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())} "
+                             f"(got {v!r})")
+    elif kind == "Real":
+        try:
+            if isinstance(v, bool):
+                raise ValueError
+            value = float(v)
+        except (ValueError, TypeError):
+            raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite (got {v!r})")
+    else:
+        raise ValueError(f"{name} has type {var.type}, which this master does not set")
+    if var.min is not None and value < float(var.min):
+        raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
+    if var.max is not None and value > float(var.max):
+        raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
+    return value
+
+
+def check_number(value, var):
+    """A signal's value for the numeric input `var`: whole for Integer and Enumeration, 0 or 1 for Boolean;
+    ValueError otherwise."""
+    kind = family(var)
+    if kind == "Boolean" and value not in (0, 1):
+        raise ValueError(f"is Boolean: its signal's values must be 0 or 1 (got {value!r})")
+    if kind in ("Integer", "Enumeration") and not float(value).is_integer():
+        raise ValueError(f"is {var.type}: its signal's values must be whole numbers (got {value!r})")
+
+
+def _groups(variables, fmi3):
+    """[(call type, positions in `variables`)], one per call type, in the order first met."""
+    groups = {}
+    for i, var in enumerate(variables):
+        groups.setdefault(call_type(var, fmi3), []).append(i)
+    return list(groups.items())
+
+
+def _calls(slave, variables, fmi3, direction):
+    """For each call type: (positions, FMI function, value references, values array, extra arguments,
+    converter of a Python number to the array's type or None)."""
+    from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
+    calls = []
+    for kind, positions in _groups(variables, fmi3):
+        n = len(positions)
+        vrs = (fmi2ValueReference * n)(*(variables[i].valueReference for i in positions))
+        values = (ctype(kind, fmi3) * n)()
+        function = getattr(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}")
+        convert = None if kind in ("Real", "Float64", "Float32") else bool if kind == "Boolean" and fmi3 else int
+        calls.append((positions, function, vrs, values, (n,) if fmi3 else (), convert))
+    return calls
+
+
+def reader(slave, variables, fmi3):
+    """A function of no arguments returning the current values of `variables` (model variables of numeric
+    types) as a list in their order: one FMI call per type."""
+    component = slave.component
+    calls = _calls(slave, variables, fmi3, "Get")
+    if len(calls) == 1:   # the common case: no reordering
+        _, get, vrs, values, extra, _ = calls[0]
+        n = len(vrs)
+
+        def read_one_type():
+            get(component, vrs, n, values, *extra)
+            return values[:]
+        return read_one_type
+    out = [0] * len(variables)
+
+    def read():
+        for positions, get, vrs, values, extra, _ in calls:
+            get(component, vrs, len(vrs), values, *extra)
+            for i, v in zip(positions, values):
+                out[i] = v
+        return list(out)
+    return read
+
+
+def writer(slave, variables, fmi3):
+    """A function taking a sequence of numbers for `variables` (in their order) and setting them: one FMI
+    call per type, Integers and Booleans converted to their C types."""
+    component = slave.component
+    calls = _calls(slave, variables, fmi3, "Set")
+    if len(calls) == 1 and calls[0][5] is None:   # all Real: no conversion, no reordering
+        _, put, vrs, values, extra, _ = calls[0]
+        n = len(vrs)
+
+        def write_reals(new):
+            values[:] = new
+            put(component, vrs, n, values, *extra)
+        return write_reals
+
+    def write(new):
+        for positions, put, vrs, values, extra, convert in calls:
+            values[:] = [new[i] if convert is None else convert(new[i]) for i in positions]
+            put(component, vrs, len(vrs), values, *extra)
+    return write

@@ -14,10 +14,10 @@ import numpy as np
 
 from . import build as builder
 from .files import StreamingCSV
-from .master import CoSimulation, CosimError, Results, RunFailed
+from .master import FMU, CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed",
+__all__ = ["load_scenario", "fmu_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed",
            "Results", "Scenario"]
 
 
@@ -41,9 +41,25 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
     return paths
 
 
+def fmu_scenario(path, inputs=None):
+    """A scenario of one FMU, run as fmpy's simulate_fmu runs it: the instance named after the file (MODEL
+    for MODEL.fmu), the start, stop time and step of its DefaultExperiment (0, 1 s and a 500th of the span
+    where it gives none); inputs: a CSV table of its inputs and tunable parameters (master.inputs)."""
+    instance = Path(path).stem.replace(".", "_") or "fmu"
+    experiment = FMU(path, instance).md.defaultExperiment
+    given = {key: float(getattr(experiment, key)) for key in ("startTime", "stopTime", "stepSize")
+             if experiment is not None and getattr(experiment, key) not in (None, "")}
+    start = given.get("startTime", 0.0)
+    stop = given.get("stopTime", start + 1.0)
+    return Scenario(fmus={instance: str(Path(path).resolve())}, start_time=start, stop_time=stop,
+                    step=given.get("stepSize", (stop - start) / 500), folder=Path.cwd(),
+                    inputs={instance: str(Path(inputs).resolve())} if inputs else {},
+                    description=f"{Path(path).name} alone")
+
+
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",
         verbose=False, names=None, scale=None, real_time=False, stream_to=None, isolate=False,
-        timeout=None) -> Results:
+        timeout=None, feedthrough=None, tolerance=None) -> Results:
     """Run a scenario (a Scenario, a path or a shipped name; default the baseline).
 
     set: {"instance.name": value} overriding the scenario's parameters; swap: {"instance": "other.fmu"};
@@ -52,19 +68,24 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     real_time: pace the exchanges to the wall clock and count overruns (see CoSimulation.run);
     stream_to: a CSV path written as the run goes (files.StreamingCSV), also when the run fails part-way;
     isolate: each FMU in a worker process, so that a crashing FMU stops the run, not the caller; timeout:
-    seconds an FMI call may take before its FMU is killed (implies isolate).
+    seconds an FMI call may take before its FMU is killed (implies isolate);
+    feedthrough: {"instance": "none" | "all"} added to the scenario's (what an FMU's outputs depend on,
+    when its model description is wrong or silent); tolerance: the FMUs' setupExperiment tolerance,
+    over the scenario's and the DefaultExperiment's.
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
     sc = load_scenario(scenario)
     parameters = {**sc.parameters, **(set or {})}
     system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
                           parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
-                          events=sc.events, isolate=isolate, timeout=timeout)
+                          events=sc.events, isolate=isolate, timeout=timeout,
+                          feedthrough={**sc.feedthrough, **(feedthrough or {})}, inputs=sc.inputs)
     sink = StreamingCSV(stream_to) if stream_to is not None else None
     try:
         results = system.run(step if step is not None else sc.step,
                              stop_time if stop_time is not None else sc.stop_time,
-                             sc.start_time, coupling or sc.coupling, real_time, sink)
+                             sc.start_time, coupling or sc.coupling, real_time, sink,
+                             tolerance if tolerance is not None else sc.tolerance, sc.loop_tolerance, sc.loop_passes)
     except RunFailed as e:
         if sink is not None:
             sink.close(False, str(e))

@@ -65,6 +65,19 @@ def _axis(text):
     return name, values
 
 
+def _solver_options(p):
+    p.add_argument("--feedthrough", action="append", default=[], type=_assignment, metavar="INSTANCE=none|all",
+                   help="what the FMU's outputs depend on directly, over its model description: none (skip the "
+                        "algebraic loop an FMU silent on it makes) or all inputs (repeatable)")
+    p.add_argument("--tolerance", type=_number, help="relative tolerance for every FMU's setupExperiment "
+                                                     "(default: the scenario's, else each FMU's DefaultExperiment's)")
+
+
+def _solver(args):
+    """The keyword arguments of api.run and sweep.run that _solver_options gives."""
+    return dict(feedthrough=dict(args.feedthrough), tolerance=args.tolerance)
+
+
 def _system_options(p):
     p.add_argument("scenario", nargs="?", help="a scenario JSON file or a shipped scenario name (default: baseline)")
     p.add_argument("--plant", help="an FMI 2.0 co-simulation FMU to use as the plant")
@@ -126,6 +139,11 @@ def parser():
     r.add_argument("--step", type=_number, help="exchange step in s (default: the scenario's, 0.003)")
     r.add_argument("--stop-time", type=_number, help="stop time in s (default: the scenario's)")
     r.add_argument("--coupling", choices=COUPLINGS, help="gauss-seidel (default) or jacobi; see README")
+    r.add_argument("--fmu", metavar="MODEL.fmu", help="run this one FMU (instead of a scenario), with the step and "
+                                                      "stop time of its DefaultExperiment unless given")
+    r.add_argument("--input", metavar="MODEL_in.csv", help="with --fmu: a CSV table of its inputs and tunable "
+                                                           "parameters (time, then a column per variable)")
+    _solver_options(r)
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
@@ -147,6 +165,7 @@ def parser():
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
     _isolation_options(w)
+    _solver_options(w)
 
     pl = sub.add_parser("plot", help="draw result CSVs, or a sweep's table, as a PNG")
     pl.add_argument("inputs", nargs="+", help="result CSV files, or a sweep's folder or table.csv")
@@ -189,22 +208,28 @@ def cmd_build(args):
 
 def cmd_run(args):
     started = time.perf_counter()
+    if args.input and not args.fmu:
+        raise CosimError("--input is the table of the FMU given with --fmu")
+    if args.fmu and args.scenario:
+        raise CosimError(f"give a scenario or --fmu, not both (got {args.scenario} and --fmu {args.fmu})")
     try:
-        results = api.run(args.scenario, **_system(args), step=args.step, stop_time=args.stop_time,
-                          coupling=args.coupling, verbose=args.verbose, real_time=args.real_time,
-                          stream_to=args.out, isolate=args.isolate, timeout=args.timeout)
+        results = api.run(api.fmu_scenario(args.fmu, args.input) if args.fmu else args.scenario, **_system(args),
+                          step=args.step, stop_time=args.stop_time, coupling=args.coupling, verbose=args.verbose,
+                          real_time=args.real_time, stream_to=args.out, isolate=args.isolate, timeout=args.timeout,
+                          **_solver(args))
     except RunFailed as e:
         if len(e.results.time):
             print(f"hydraulic-vsc: {len(e.results.time)} rows up to t = {e.results.time[-1]:.6g} s "
                   f"written to {args.out} (incomplete)", file=sys.stderr)
         raise
     elapsed = time.perf_counter() - started
+    values = None
     try:
-        values = metrics.of_results(results)
+        if args.metrics or metrics.applies(results):   # a system of other FMUs has no metrics
+            values = metrics.of_results(results)
     except CosimError as e:   # e.g. no reference step: the run itself is fine
         if args.metrics:
             raise
-        values = None
         print(f"hydraulic-vsc: no metrics: {e}", file=sys.stderr)
     if args.metrics:
         with atomic_open(args.metrics) as f:
@@ -222,6 +247,10 @@ def summary(results, args, elapsed, values):
              f"{'signal':<22}{'initial':>14}{'final':>14}{'min':>14}{'max':>14}"]
     for name, y in results.columns.items():
         lines.append(f"{name:<22}{y[0]:>14.6g}{y[-1]:>14.6g}{y.min():>14.6g}{y.max():>14.6g}")
+    lines += [f"algebraic loop {loop}: solved at every exchange, in at most {passes} pass(es)"
+              for loop, passes in results.loops]
+    if results.unrecorded:
+        lines.append(f"not recorded (String outputs): {', '.join(results.unrecorded)}")
     if args.real_time:
         lines.append(f"real time: {results.overruns} exchange(s) more than one step late"
                      + (f", the worst {results.worst_late_s * 1e3:.2f} ms" if results.overruns else ""))
@@ -255,7 +284,8 @@ def cmd_sweep(args):
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **_system(args), sample=args.sample or 0,
                                 seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress,
-                                executor=client.get_executor() if client else None, resume=args.resume, isolate=args.isolate, timeout=args.timeout)
+                                executor=client.get_executor() if client else None, resume=args.resume, isolate=args.isolate, timeout=args.timeout,
+                                **_solver(args))
     finally:
         if client:
             client.close()

@@ -15,7 +15,8 @@ from pathlib import Path
 from .master import COUPLINGS, CosimError
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
-        "coupling", "sweep", "names", "distributions", "events"}
+        "coupling", "sweep", "names", "distributions", "events", "feedthrough", "tolerance", "loop_tolerance",
+        "loop_passes", "inputs"}
 BASELINE = "baseline"
 
 
@@ -33,6 +34,11 @@ class Scenario:
     names: dict = field(default_factory=dict)   # {instance: {system name: the FMU's own name}}
     distributions: dict = field(default_factory=dict)   # {"instance.name": {"type": "normal"|"uniform", ...}}
     events: list = field(default_factory=list)   # [{"time": s, "set": {"instance.name": value}}]: faults
+    feedthrough: dict = field(default_factory=dict)   # {instance: false | "none" | true | "all"}, see CoSimulation
+    tolerance: float = None   # the FMUs' setupExperiment tolerance (None: each one's DefaultExperiment's)
+    loop_tolerance: float = 1e-10   # algebraic loops: relative change at which the iteration stops
+    loop_passes: int = 100          # and the passes after which it fails
+    inputs: dict = field(default_factory=dict)   # {instance: CSV table of its inputs and tunable parameters}
     description: str = ""
     folder: Path = Path(".")
 
@@ -97,7 +103,8 @@ def _parse(data, folder, label):
     if unknown:
         raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
     for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
-                      ("names", dict), ("distributions", dict), ("events", list)):
+                      ("names", dict), ("distributions", dict), ("events", list), ("feedthrough", dict),
+                      ("inputs", dict)):
         if key in data and not isinstance(data[key], kind):
             raise CosimError(f"scenario {label}: '{key}' must be a JSON {'object' if kind is dict else 'array'}")
     if not data.get("fmus"):

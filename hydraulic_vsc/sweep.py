@@ -131,7 +131,7 @@ def _run_point(task):
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
         window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
-        isolate=False, timeout=None):
+        isolate=False, timeout=None, feedthrough=None, tolerance=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
@@ -139,12 +139,15 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     get_executor()); its workers need this project installed and the FMUs and out_dir at the same paths.
     resume: keep the runs that out_dir's table already records as done (same settings, status ok).
     isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
+    feedthrough, tolerance: as for api.run.
     """
     sc = api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = dataclasses.replace(sc, names=api.merge_names(sc.names, names),
-                             connections=api.scaled(sc.connections, scale))
+                             connections=api.scaled(sc.connections, scale),
+                             feedthrough={**sc.feedthrough, **(feedthrough or {})},
+                             tolerance=tolerance if tolerance is not None else sc.tolerance)
     parameters = {**sc.parameters, **(set or {})}
     system = None
     for point in points:   # bad names and values fail here, in one line, before any run starts
@@ -152,7 +155,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
         # the system is checked once; the points differ only in their parameters
         system = system or CoSimulation(fmus, sc.connections, sc.signals, folder=sc.folder, names=sc.names,
-                                        events=sc.events)
+                                        events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs)
         system.checked({**parameters, **settings})
     out_dir = Path(out_dir)
     try:

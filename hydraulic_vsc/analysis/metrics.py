@@ -181,6 +181,13 @@ def force_column(results):
     raise CosimError(f"metrics need the force in N: none of {', '.join(FORCES)} is recorded in N")
 
 
+def applies(results):
+    """Whether the run recorded what the metrics read: a force in N, the reference F_d and the command u
+    (a system of other FMUs has none of them, and no metrics)."""
+    return any(name in results.columns and results.units.get(name) in (None, "N") for name in FORCES) and \
+        all(SIGNALS[k] in results.columns for k in ("F_d", "u"))
+
+
 def of_results(results, window=1.0, signals=None):
     """compute() on a run's Results, reading the columns named in `signals` (default SIGNALS, with the
     force from force_column)."""

@@ -26,6 +26,7 @@ from . import stepping
 from .errors import CosimError
 from .fmu import FMU
 from .graph import Stage, stages
+from .inputs import table_inputs
 from .isolated import IsolatedFMU
 from .typed import NUMERIC, check_number, family, parse_value
 from ..hvsc_spec.signals import make_signal
@@ -93,7 +94,7 @@ class CoSimulation:
     """FMUs by instance name, connections 'a.y' -> 'b.u', signals into inputs and parameter values."""
 
     def __init__(self, fmus, connections=(), signals=None, parameters=None, folder=".", verbose=False,
-                 names=None, events=(), isolate=False, timeout=None, feedthrough=None):
+                 names=None, events=(), isolate=False, timeout=None, feedthrough=None, inputs=None):
         """fmus: {instance: .fmu path}; connections: [source, dest] pairs or {"from", "to", "factor",
         "offset"} (dest = factor * source + offset, for differing units; Real only); names: {instance:
         {system name: the FMU's name}} for FMUs whose variables are named otherwise; events: [{"time": t,
@@ -101,9 +102,11 @@ class CoSimulation:
         isolate: each FMU in a worker process of its own (master.isolated), so that a crashing FMU stops the
         run instead of the master; timeout: seconds one FMI call may take, the FMU being killed after that
         (implies isolate); feedthrough: {instance: False or "none" (no output depends directly on an input),
-        True or "all" (every output on every input)}, for an FMU whose ModelStructure is wrong or silent."""
+        True or "all" (every output on every input)}, for an FMU whose ModelStructure is wrong or silent;
+        inputs: {instance: CSV table of its inputs and tunable parameters} (master.inputs), relative to
+        `folder` like the signals' tables."""
         names = names or {}
-        for label, table in (("name map", names), ("feedthrough", feedthrough or {})):
+        for label, table in (("name map", names), ("feedthrough", feedthrough or {}), ("inputs", inputs or {})):
             unknown = set(table) - set(fmus)
             if unknown:
                 raise CosimError(f"{label} for unknown instance(s) {', '.join(sorted(unknown))}")
@@ -146,6 +149,16 @@ class CoSimulation:
             driven[dest] = "signal"
             self.signals[dest] = self._signal(dest, spec, folder)
         self.events = []
+        for instance, table in (inputs or {}).items():
+            if not isinstance(table, str):
+                raise CosimError(f"inputs of {instance}: give the path of a CSV table (got {table!r})")
+            functions, changes = table_inputs(self.fmus[instance], instance, table, folder)
+            for dest, f in functions.items():
+                if dest in driven:
+                    raise CosimError(f"{dest} is driven twice ({driven[dest]} and the table {table})")
+                driven[dest] = f"the table {table}"
+                self.signals[dest] = f
+            self.events += changes
         for event in events or ():
             if not (isinstance(event, dict) and set(event) == {"time", "set"} and isinstance(event["set"], dict)
                     and isinstance(event["time"], (int, float)) and not isinstance(event["time"], bool)

@@ -93,11 +93,14 @@ def sampler(times, values, linear):
     repeated time the later row holds from that time on; the first and last values hold outside."""
     tl, vl, last = [float(t) for t in times], [float(v) for v in values], len(times) - 1
 
+    def row(t):   # the last row at or before t (t_i <= t < t_(i+1)), a time k h a rounding short of t_i being t_i
+        return bisect_right(tl, t + 1e-12 * (1.0 + abs(t))) - 1
+
     def hold(t):
-        return vl[max(bisect_right(tl, t) - 1, 0)]
+        return vl[max(row(t), 0)]
 
     def interpolate(t):
-        i = bisect_right(tl, t) - 1   # the last row at or before t: t_i <= t < t_(i+1)
+        i = row(t)
         if i < 0:
             return vl[0]
         if i == last or t == tl[i]:

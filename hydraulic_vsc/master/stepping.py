@@ -52,7 +52,9 @@ def run(system, stages, n, h, t0, stop_time, coupling, real_time=False, sink=Non
         ports.append((inst, ins, outs))
         columns += [f"{inst}.{x}" for x in ins + outs]
     index = {name: i for i, name in enumerate(columns)}
-    values = [0.0] * len(columns)
+    # until read, a value is its variable's start value (0 without one): what a connected input gets in
+    # initialization mode, before the FMUs' outputs are read
+    values = [_start(system.variable(c)) for c in columns]
     rows = np.empty((n + 1, len(columns)))
     times = t0 + h * np.arange(n + 1)
     state = dict(recorded=0, sent=0)
@@ -196,6 +198,18 @@ def _initialize(system, ports, coupling, index, values, t0):
             feeds=coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs),
             step=fmu.stepper()))
     return plan
+
+
+def _start(var):
+    start = var.start
+    if start is None or start == "":
+        return 0.0
+    if family(var) == "Boolean":
+        return float(str(start).lower() in ("true", "1"))
+    try:
+        return float(start)
+    except ValueError:
+        return 0.0
 
 
 def _typed(value, var):

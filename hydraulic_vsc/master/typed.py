@@ -72,11 +72,13 @@ def parse_value(text_or_value, var):
                 raise ValueError
             value = int(v) if not isinstance(v, str) else int(v.strip())
         except (ValueError, TypeError, OverflowError):
-            raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})") from None
+            value = None
         items = _enumeration_items(var) if kind == "Enumeration" else None
         if items and value not in items.values():
             raise ValueError(f"{name} is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())} "
                              f"(got {v!r})")
+        if value is None:
+            raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})")
     elif kind == "Real":
         try:
             if isinstance(v, bool):

@@ -1,10 +1,13 @@
 /* The parts of the FMI 2.0 co-simulation API that the hand-written FMUs (HydraulicPlantC.c, the tests'
  * Faulty.c) do not support: Boolean and String access, FMU state, derivatives, asynchronous steps and status
- * queries. Included at the end of each FMU's source. */
+ * queries. Included at the end of each FMU's source; one that has Boolean and String variables defines
+ * HVSC_BOOLEAN_AND_STRING first and brings its own. */
+#ifndef HVSC_BOOLEAN_AND_STRING
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
+#endif
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return fmi2Error; }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }

@@ -1,0 +1,128 @@
+"""The master as an importer of other tools' FMUs: every variable type, input tables as the FMI cross-check
+writes them, the DefaultExperiment tolerance; each single FMU against fmpy.simulate_fmu on the same step,
+inputs and tolerance. The FMUs are C, compiled here (tests/fmus_c)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from hydraulic_vsc import api, yardstick
+from hydraulic_vsc.master import CoSimulation, CosimError
+
+HERE = Path(__file__).parent
+# a jump at 0.3 (two rows at that time), an Integer parameter changed by the table at 0.3 and 0.6
+TABLE = "time,r,n,flag,mode,inc\n0,0,1,0,1,1\n0.3,3,1,0,2,1\n0.3,1,2,1,2,2\n0.6,1,0,1,3,-1\n1,2,0,0,3,-1\n"
+OUTPUTS = ["r_sum", "count", "level", "on"]
+
+
+@pytest.fixture(scope="module")
+def c_fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("typed")
+    return {name: yardstick.build(name, out, HERE / "fmus_c") for name in ("Typed", "Feedthrough")}
+
+
+def fmpy_run(fmu, table_path, stop, h, outputs, start_values=None):
+    signals = np.genfromtxt(table_path, delimiter=",", names=True)
+    return simulate_fmu(str(fmu), start_time=0.0, stop_time=stop, output_interval=h, input=signals,
+                        output=outputs, start_values=start_values or {})
+
+
+def assert_close(ours, theirs, name):
+    scale = max(np.ptp(theirs), abs(theirs).max(), 1e-300)
+    assert np.abs(ours - theirs).max() <= 1e-12 * scale, (name, ours, theirs)
+
+
+def test_every_type_against_fmpy(c_fmus, tmp_path):
+    table = tmp_path / "Typed_in.csv"
+    table.write_text(TABLE)
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--fmu", str(c_fmus["Typed"]),
+                           "--input", str(table), "--set", "Typed.label=hello", "--set", "Typed.scale=2",
+                           "--out", str(tmp_path / "typed.csv")], capture_output=True, text=True, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "not recorded (String outputs): Typed.name" in done.stdout and "no metrics" not in done.stderr
+    ours = api.read_csv(tmp_path / "typed.csv")
+    theirs = fmpy_run(c_fmus["Typed"], table, 1.0, 0.1, OUTPUTS, {"scale": 2.0})
+    assert len(theirs) == len(ours.time) == 11
+    assert np.allclose(theirs["time"], ours.time, rtol=0, atol=1e-12)
+    for name in OUTPUTS:
+        assert_close(ours[f"Typed.{name}"], theirs[name].astype(float), name)
+    # worked by hand: count adds inc * n each step; the jump at 0.3 takes the later row (n = 2, inc = 2)
+    assert list(ours["Typed.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
+    assert set(ours["Typed.on"]) == {0.0, 1.0} and ours["Typed.level"][-1] == 3
+
+
+def test_connections_signals_and_parameters_of_every_type(c_fmus, tmp_path):
+    (tmp_path / "n.csv").write_text("time,value\n0,1\n0.5,1\n0.5,3\n")
+    sim = CoSimulation({"a": c_fmus["Typed"], "b": c_fmus["Typed"]},
+                       [("a.count", "b.n"), ("a.on", "b.flag"), ("a.level", "b.mode"), ("a.r_sum", "b.r")],
+                       signals={"a.n": {"type": "table", "file": "n.csv"},
+                                "a.flag": {"type": "step", "time": 0.2, "initial": 0, "final": 1},
+                                "a.mode": {"type": "constant", "value": 3}, "a.r": {"type": "constant", "value": 1}},
+                       parameters={"a.label": "left", "b.inc": 2, "a.inc": "-1"}, folder=tmp_path)
+    res = sim.run(0.1, 1.0)
+    assert np.array_equal(res["b.n"], res["a.count"]) and np.array_equal(res["b.flag"], res["a.on"])
+    count = np.concatenate([[0], np.cumsum(-np.where(res.time < 0.5 - 1e-9, 1, 3))[:-1]])
+    assert np.array_equal(res["a.count"], count)
+    assert np.array_equal(res["b.count"], np.concatenate([[0], np.cumsum(2 * count)[:-1]]))
+
+
+@pytest.mark.parametrize("kw,message", [
+    (dict(signals={"a.n": {"type": "step", "time": 0.2, "initial": 0, "final": 1.5}}),
+     "signal a.n: a.n is Integer: its signal's values must be whole numbers"),
+    (dict(signals={"a.flag": {"type": "constant", "value": 2}}), "a.flag is Boolean: its signal's values must be 0 or 1"),
+    (dict(signals={"a.n": {"type": "ramp", "start_time": 0, "duration": 1, "final": 3}}), "not a ramp"),
+    (dict(connections=[("a.count", "b.r")]), r"cannot connect a.count \(Integer\) to b.r \(Real\)"),
+    (dict(connections=[("a.name", "b.label")]), "b.label is parameter, expected input"),
+    (dict(parameters={"a.label": 3}), "label is String: give a string"),
+    (dict(parameters={"a.mode": "medium"}), "mode is an Enumeration of off \\(1\\), low \\(2\\), high \\(3\\)"),
+    (dict(feedthrough={"a": "some"}), "feedthrough of a: give none"),
+])
+def test_bad_typed_input_is_one_line(c_fmus, kw, message):
+    with pytest.raises(CosimError, match=message):
+        CoSimulation({"a": c_fmus["Typed"], "b": c_fmus["Typed"]}, **kw)
+
+
+def test_enumeration_by_name_and_a_table_naming_a_fixed_parameter(c_fmus, tmp_path):
+    sim = CoSimulation({"a": c_fmus["Typed"]}, parameters={"a.mode": "high"})
+    assert sim.parameters == {"a.mode": 3}
+    (tmp_path / "bad.csv").write_text("time,label\n0,1\n")
+    with pytest.raises(CosimError, match="column label: a has no input or tunable parameter"):
+        CoSimulation({"a": c_fmus["Typed"]}, inputs={"a": "bad.csv"}, folder=tmp_path)
+    (tmp_path / "back.csv").write_text("time,r\n0,1\n0.5,1\n0.4,2\n")
+    with pytest.raises(CosimError, match="times that do not decrease"):
+        CoSimulation({"a": c_fmus["Typed"]}, inputs={"a": "back.csv"}, folder=tmp_path)
+
+
+def test_feedthrough_fmu_against_fmpy(c_fmus, tmp_path):
+    """y = a u + b: fmpy records each step's outputs before the next inputs are set, so its y at t_k is
+    a u(t_(k-1)) + b where ours (the exchanged value) is a u(t_k) + b."""
+    table = tmp_path / "Feedthrough_in.csv"
+    table.write_text("time,u\n0,0\n0.4,2\n0.4,-1\n1,3\n")
+    sc = api.fmu_scenario(c_fmus["Feedthrough"], table)
+    ours = api.run(sc, set={"Feedthrough.a": 2.0, "Feedthrough.b": 0.5})
+    theirs = fmpy_run(c_fmus["Feedthrough"], table, 1.0, 0.1, ["y"], {"a": 2.0, "b": 0.5})
+    assert ours.loops == [] and len(ours.time) == len(theirs) == 11
+    assert_close(ours["Feedthrough.y"][:-1], theirs["y"][1:], "y")
+    u = np.interp(ours.time, [0, 0.4, 1], [0, 2, 3])
+    u[ours.time >= 0.4 - 1e-12] = np.interp(ours.time[ours.time >= 0.4 - 1e-12], [0.4, 1], [-1, 3])
+    assert np.abs(ours["Feedthrough.y"] - (2.0 * u + 0.5)).max() < 1e-12
+
+
+def test_the_default_experiment_tolerance_reaches_setup_experiment(c_fmus, tmp_path):
+    from hydraulic_vsc.master import FMU
+    fmu = FMU(c_fmus["Typed"], "t")
+    assert fmu.default_tolerance is None
+    fmu.md.defaultExperiment.tolerance = "1e-5"
+    seen = []
+    for given in (None, 1e-3):
+        fmu = FMU(c_fmus["Typed"], "t")
+        fmu.default_tolerance = 1e-5
+        fmu.instantiate(0.0, 1.0, given)
+        seen.append(fmu._tolerance)
+        fmu.free()
+    assert seen == [1e-5, 1e-3]
+    with pytest.raises(CosimError, match="tolerance must be a positive number"):
+        CoSimulation({"a": c_fmus["Typed"]}).run(0.1, 1.0, tolerance=-1.0)

@@ -44,8 +44,10 @@ def reaching_time(p: ControllerParameters, sigma0: float) -> float:
     s = abs(sigma0)
     if p.reaching_law == CONSTANT:
         return s / p.K_sigma
-    if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:
+    if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL and p.K_p > 0.0:
         return math.log((p.K_sigma + p.K_p * s) / p.K_sigma) / p.K_p
+    if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:   # K_p = 0: the constant law, the limit of the above
+        return s / p.K_sigma
     return s ** (1.0 - p.alpha) / (p.K_sigma * (1.0 - p.alpha))
 
 

@@ -21,8 +21,8 @@ class ControllerParameters:
     K_sigma: float = _p(2000.0, "1", "reaching gain K_sigma: N/s for laws 1 and 2 and N^(1-alpha)/s for law 3 in "
                         "rate form (2000 N/s reaches a 1000 N step in 0.5 s); m5/s in printed form "
                         "(the paper's 5e-8)", min=0.0, positive=True)
-    K_p: float = _p(2.0, "1", "proportional gain of law 2: 1/s in rate form, m5/(s.N) in printed form",
-                    min=0.0, positive=True)
+    K_p: float = _p(2.0, "1", "proportional gain of law 2: 1/s in rate form, m5/(s.N) in printed form "
+                    "(0: law 2 is the constant law)", min=0.0)
     alpha: float = _p(0.5, "1", "exponent of the power law 3, 0 < alpha < 1", min=0.0, max=1.0)
     u_max: float = _p(10.0, "1", "saturation of the valve command |u| <= u_max (10: 1.2 mm of spool travel "
                       "with Table 1's k_sp)", min=0.0, positive=True)

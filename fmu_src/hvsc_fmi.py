@@ -53,7 +53,9 @@ class DescribedSlave(Fmi2Slave):
 
     def declare_parameters(self, table, on_change, tunable=()):
         """Every field of a parameter dataclass instance `table` becomes a parameter, fixed unless named in
-        `tunable`; on_change(name) follows every set."""
+        `tunable`; on_change(name) follows every set. A field that must be strictly above its min (`positive`)
+        declares no min: FMI's min is inclusive, and a tool that offers the declared bound must get a value
+        the FMU accepts."""
         for f in fields(table):
             kind = type(f.default)
 
@@ -62,7 +64,8 @@ class DescribedSlave(Fmi2Slave):
                 on_change(name)
 
             self.declare(f.name, kind, Fmi2Causality.parameter, f.metadata["description"],
-                         unit=f.metadata.get("unit"), min=f.metadata.get("min"), max=f.metadata.get("max"),
+                         unit=f.metadata.get("unit"), max=f.metadata.get("max"),
+                         min=None if f.metadata.get("positive") else f.metadata.get("min"),
                          getter=lambda name=f.name: getattr(table, name), setter=setter,
                          tunable=f.name in tunable)
 

@@ -32,7 +32,7 @@ class PlantParameters:
     p_s: float = _p(2650 * PSI, "Pa", "supply pressure (2650 psi)", min=0.0, positive=True)
     p_e: float = _p(0.0, "Pa", "return (exhaust) pressure; pressures are gauge, 0 is atmospheric", min=0.0)
     p_cav: float = _p(-1e5, "Pa", "cavitation pressure (gauge, about vacuum): a chamber's pressure does not "
-                      "fall below it; the oil's vapour volume is not modelled", max=0.0)
+                      "fall below it; the oil's vapour volume is not modelled; at most p_e", max=0.0)
     dp_lam: float = _p(1e4, "Pa", "pressure drop below which the orifice law is regularised to a laminar "
                        "(linear) one, so that the flow stays smooth where sqrt(dp) has infinite slope",
                        min=0.0, positive=True)
@@ -42,5 +42,5 @@ class PlantParameters:
         check_fields(self)
         if self.p_e >= self.p_s:
             raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")
-        if self.p_cav >= self.p_e:
-            raise ValueError(f"p_cav must be below p_e (got p_cav={self.p_cav!r}, p_e={self.p_e!r})")
+        if self.p_cav > self.p_e:   # p_cav = p_e: no chamber falls below the return pressure
+            raise ValueError(f"p_cav must not exceed p_e (got p_cav={self.p_cav!r}, p_e={self.p_e!r})")

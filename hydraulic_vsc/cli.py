@@ -355,7 +355,9 @@ def cmd_info(args):
             v = fmu.variables[name]
             rng = f"[{v.min if v.min is not None else ''}, {v.max if v.max is not None else ''}]" \
                 if v.min is not None or v.max is not None else ""
-            print(f"  {name:<16}{v.type:<8}{v.unit or '':<8}{'' if v.start is None else v.start:<22}{rng:<18}"
+            items = getattr(v.declaredType, "items", None) if v.type == "Enumeration" else None
+            rng = "{" + ", ".join(f"{i.name}={i.value}" for i in items) + "}" if items else rng
+            print(f"  {name:<16}{v.type:<12}{v.unit or '':<8}{'' if v.start is None else v.start:<22}{rng:<17} "
                   f"{v.description or ''}")
 
 

@@ -69,6 +69,9 @@ def export(scenario, fmus, source, out, parameters=None):
     if scenario.events:
         raise CosimError("a scenario with events cannot be exported: SSP 1.0 has no way to change a parameter "
                          "during a run")
+    if scenario.inputs:
+        raise CosimError("a scenario with input tables cannot be exported: SSP 1.0 has no input signals "
+                         "(export its signals of type constant, step, ramp or sine instead)")
     parameters = {**scenario.parameters, **(parameters or {})}
     names = scenario.names
     fmus = dict(fmus)

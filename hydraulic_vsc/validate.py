@@ -3,11 +3,13 @@ for an FMU or for every FMU of an SSP archive and the system it describes, in on
 import shutil
 import subprocess
 import sys
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .master import FMU, CoSimulation, CosimError
 from .master.cosim import unit_of
+from .master.typed import FAMILY, NUMERIC
 
 # The slots of the paper's loop: the variables an FMU needs to take one, with the units the other side uses.
 SLOTS = {"plant": {"input": {"u": "1"}, "output": {"F": "N", "v": "m/s", "p_i": "Pa", "p_o": "Pa"}},
@@ -77,6 +79,14 @@ def interface_check(path, instance=None, names=None):
                            "inputs F F_d v p_i p_o, output u); it can still be connected by a scenario")
     direct = sorted(name for name, deps in feeds.items() if deps)
     check.notes.append("outputs depending directly on inputs: " + (", ".join(direct) if direct else "none"))
+    silent = sorted(fmu.silent_outputs())
+    if silent and fmu.names("input"):
+        check.notes.append(f"outputs declaring no dependencies, so depending on every input (FMI 2.0): "
+                           f"{', '.join(silent)}; if they do not, state it: --feedthrough {instance or 'INSTANCE'}=none")
+    kinds = Counter(v.type for v in fmu.md.modelVariables if v.causality in ("input", "output", "parameter"))
+    check.notes.append("variables by type: " + ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items())) +
+                       "".join(f"; {kind} variables are not recorded or connected" for kind in sorted(kinds)
+                               if FAMILY.get(kind) not in NUMERIC))
     return check
 
 
@@ -97,6 +107,7 @@ def validate(path):
     try:
         cosim = CoSimulation(sc.fmus, sc.connections, sc.signals, sc.parameters, folder=sc.folder, names=sc.names)
         system.notes.append("gauss-seidel order: " + " -> ".join(cosim.feedthrough_order()))
+        system.notes += [f"algebraic loop {loop}: iterated at every exchange" for loop in cosim.loops()]
     except CosimError as e:
         system.problems.append(str(e))
     report.append((f"{path.name}: the system", [system]))

@@ -1,6 +1,7 @@
 """The master as an importer of other tools' FMUs: every variable type, input tables as the FMI cross-check
 writes them, the DefaultExperiment tolerance; each single FMU against fmpy.simulate_fmu on the same step,
 inputs and tolerance. The FMUs are C, compiled here (tests/fmus_c)."""
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +16,7 @@ from hydraulic_vsc.master import CoSimulation, CosimError
 HERE = Path(__file__).parent
 # a jump at 0.3 (two rows at that time), an Integer parameter changed by the table at 0.3 and 0.6
 TABLE = "time,r,n,flag,mode,inc\n0,0,1,0,1,1\n0.3,3,1,0,2,1\n0.3,1,2,1,2,2\n0.6,1,0,1,3,-1\n1,2,0,0,3,-1\n"
-OUTPUTS = ["r_sum", "count", "level", "on"]
+OUTPUTS = ["r_sum", "count", "level", "on", "tolerance"]
 
 
 @pytest.fixture(scope="module")
@@ -111,18 +112,47 @@ def test_feedthrough_fmu_against_fmpy(c_fmus, tmp_path):
     assert np.abs(ours["Feedthrough.y"] - (2.0 * u + 0.5)).max() < 1e-12
 
 
-def test_the_default_experiment_tolerance_reaches_setup_experiment(c_fmus, tmp_path):
-    from hydraulic_vsc.master import FMU
-    fmu = FMU(c_fmus["Typed"], "t")
-    assert fmu.default_tolerance is None
-    fmu.md.defaultExperiment.tolerance = "1e-5"
-    seen = []
-    for given in (None, 1e-3):
-        fmu = FMU(c_fmus["Typed"], "t")
-        fmu.default_tolerance = 1e-5
-        fmu.instantiate(0.0, 1.0, given)
-        seen.append(fmu._tolerance)
-        fmu.free()
-    assert seen == [1e-5, 1e-3]
+def test_the_tolerance_reaches_setup_experiment_as_fmpy_gives_it(c_fmus, tmp_path):
+    """Typed's DefaultExperiment says 1e-5 and its output `tolerance` is what setupExperiment received."""
+    table = tmp_path / "Typed_in.csv"
+    table.write_text(TABLE)
+    sc = api.fmu_scenario(c_fmus["Typed"], table)
+    assert api.run(sc)["Typed.tolerance"][-1] == 1e-5
+    assert fmpy_run(c_fmus["Typed"], table, 1.0, 0.1, ["tolerance"])["tolerance"][-1] == 1e-5
+    assert api.run(sc, tolerance=1e-3)["Typed.tolerance"][-1] == 1e-3
+    sc.tolerance = 1e-7   # the scenario key
+    assert api.run(sc)["Typed.tolerance"][-1] == 1e-7
     with pytest.raises(CosimError, match="tolerance must be a positive number"):
         CoSimulation({"a": c_fmus["Typed"]}).run(0.1, 1.0, tolerance=-1.0)
+
+
+def test_our_fmus_ignore_the_setup_experiment_tolerance(fmu_dir):
+    """The plant's integrator takes its own `tolerance` parameter: a tolerance given to setupExperiment
+    leaves the shipped scenarios' numbers as they were."""
+    sc = api.load_scenario()
+    sc.signals = {"controller.F_d": {"type": "step", "time": 0.05, "initial": 0.0, "final": 1000.0}}
+    plain = api.run(sc, build_dir=fmu_dir, stop_time=0.3)
+    loose = api.run(sc, build_dir=fmu_dir, stop_time=0.3, tolerance=1e-2)
+    assert np.ptp(plain["plant.F"]) > 10
+    assert all(np.array_equal(plain[c], loose[c]) for c in plain.columns)
+
+
+def test_info_and_validate_show_every_type(c_fmus, tmp_path):
+    run = [sys.executable, "-m", "hydraulic_vsc.cli"]
+    info = subprocess.run(run + ["info", str(c_fmus["Typed"])], capture_output=True, text=True)
+    assert info.returncode == 0 and "{off=1, low=2, high=3}" in info.stdout
+    assert all(f"  {name} " in info.stdout for name in ("n", "mode", "flag", "label", "name", "count", "on"))
+    check = subprocess.run(run + ["validate", str(c_fmus["Typed"])], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout
+    assert "variables by type: 2 Boolean, 2 Enumeration, 3 Integer, 4 Real, 2 String" in check.stdout
+
+
+def test_a_scenario_takes_an_input_table(c_fmus, tmp_path):
+    (tmp_path / "in.csv").write_text(TABLE)
+    shutil.copy(c_fmus["Typed"], tmp_path / "Typed.fmu")
+    (tmp_path / "s.json").write_text('{"fmus": {"t": "Typed.fmu"}, "inputs": {"t": "in.csv"}, "step": 0.1, '
+                                     '"stop_time": 1}')
+    res = api.run(tmp_path / "s.json")
+    assert list(res["t.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
+    with pytest.raises(CosimError, match="input tables cannot be exported"):
+        api.export_ssp(tmp_path / "s.json", tmp_path / "s.ssp")

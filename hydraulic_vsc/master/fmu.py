@@ -138,6 +138,12 @@ class FMU:
             deps.setdefault(name, inputs)
         return deps
 
+    def silent_outputs(self):
+        """The outputs whose ModelStructure gives no dependencies attribute (FMI 2.0: they depend on every
+        input)."""
+        listed = {self._system_name(u.variable.name) for u in self.md.outputs if u.dependencies is not None}
+        return [name for name in self.names("output") if name not in listed]
+
     # --- life cycle -------------------------------------------------------------------------------
     def _receive(self, status, message):
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)

@@ -1,6 +1,7 @@
 /* Every FMI 2.0 type in and out, with no direct feedthrough (each output is set in doStep from the inputs
  * held over the step), for the master's typed access. Value references per type:
- *   Real     0 r input, 1 r_sum output (the integral of r), 2 scale parameter (tunable, r_sum of scale * r)
+ *   Real     0 r input, 1 r_sum output (the integral of r), 2 scale parameter (tunable, r_sum of scale * r),
+ *            3 tolerance output (the one setupExperiment gave, 0 if none)
  *   Integer  0 n input, 1 count output (count += inc * n each step), 2 inc parameter (tunable),
  *            3 mode input (Enumeration Mode: 1 off, 2 low, 3 high), 4 level output (the mode of the last step)
  *   Boolean  0 flag input, 1 on output (the flag of the last step)
@@ -11,7 +12,7 @@
 #include "fmi2Functions.h"
 
 typedef struct {
-    double r, r_sum, scale;
+    double r, r_sum, scale, tolerance;
     int n, count, inc, mode, level, flag, on;
     char label[64], name[80];
 } Typed;
@@ -34,7 +35,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
 
 void fmi2FreeInstance(fmi2Component c) { free(c); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tol_on, fmi2Real tol, fmi2Real t0, fmi2Boolean stop_on,
-                               fmi2Real stop) { return fmi2OK; }
+                               fmi2Real stop) {
+    ((Typed *)c)->tolerance = tol_on ? tol : 0.0;
+    return fmi2OK;
+}
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Typed *f = (Typed *)c;
@@ -51,6 +55,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         if (vr[i] == 0) v[i] = f->r;
         else if (vr[i] == 1) v[i] = f->r_sum;
         else if (vr[i] == 2) v[i] = f->scale;
+        else if (vr[i] == 3) v[i] = f->tolerance;
         else return fmi2Error;
     }
     return fmi2OK;

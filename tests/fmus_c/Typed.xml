@@ -6,7 +6,7 @@
   <TypeDefinitions>
     <SimpleType name="Mode"><Enumeration><Item name="off" value="1"/><Item name="low" value="2"/><Item name="high" value="3"/></Enumeration></SimpleType>
   </TypeDefinitions>
-  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1" tolerance="1e-5"/>
   <ModelVariables>
     <ScalarVariable name="r" valueReference="0" causality="input" variability="continuous" description="a Real input"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="r_sum" valueReference="1" causality="output" variability="continuous" initial="exact" description="the integral of scale r"><Real start="0"/></ScalarVariable>
@@ -20,6 +20,7 @@
     <ScalarVariable name="on" valueReference="1" causality="output" variability="discrete" initial="exact" description="the flag of the last step"><Boolean start="false"/></ScalarVariable>
     <ScalarVariable name="label" valueReference="0" causality="parameter" variability="fixed" initial="exact" description="a String parameter"><String start="typed"/></ScalarVariable>
     <ScalarVariable name="name" valueReference="1" causality="output" variability="discrete" initial="exact" description="the label with ! added"><String start="typed!"/></ScalarVariable>
+    <ScalarVariable name="tolerance" valueReference="3" causality="output" variability="discrete" initial="exact" description="the tolerance setupExperiment gave (0: none)"><Real start="0"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -28,6 +29,7 @@
       <Unknown index="8" dependencies=""/>
       <Unknown index="10" dependencies=""/>
       <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies=""/>
     </Outputs>
   </ModelStructure>
 </fmiModelDescription>

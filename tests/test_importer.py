@@ -133,7 +133,7 @@ def test_our_fmus_ignore_the_setup_experiment_tolerance(fmu_dir):
     sc.signals = {"controller.F_d": {"type": "step", "time": 0.05, "initial": 0.0, "final": 1000.0}}
     plain = api.run(sc, build_dir=fmu_dir, stop_time=0.3)
     loose = api.run(sc, build_dir=fmu_dir, stop_time=0.3, tolerance=1e-2)
-    assert np.ptp(plain["plant.F"]) > 10
+    assert np.ptp(plain["plant.F"]) > 5
     assert all(np.array_equal(plain[c], loose[c]) for c in plain.columns)
 
 

@@ -156,3 +156,19 @@ def test_a_scenario_takes_an_input_table(c_fmus, tmp_path):
     assert list(res["t.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
     with pytest.raises(CosimError, match="input tables cannot be exported"):
         api.export_ssp(tmp_path / "s.json", tmp_path / "s.ssp")
+
+
+def test_fmi3_types_against_fmpy(tmp_path):
+    """FMI 3.0's Int32, Int64, UInt64, Boolean and Float64 (a pythonfmu3 FMU, tests/fmus/Typed3.py)."""
+    pytest.importorskip("pythonfmu3")
+    shutil.copy(HERE / "fmus" / "Typed3.py", tmp_path)
+    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(tmp_path / "Typed3.py"), "-d",
+                    str(tmp_path)], check=True, capture_output=True, cwd=tmp_path)
+    table = tmp_path / "Typed3_in.csv"
+    table.write_text("time,r,n,flag,inc\n0,0,1,0,1\n0.3,3,1,0,1\n0.3,1,2,1,2\n0.6,1,0,1,3\n1,2,0,0,3\n")
+    ours = api.run(api.fmu_scenario(tmp_path / "Typed3.fmu", table), step=0.1, stop_time=1.0,
+                   set={"Typed3.label": "three"})
+    theirs = fmpy_run(tmp_path / "Typed3.fmu", table, 1.0, 0.1, ["r_sum", "count", "on"])
+    for name in ("r_sum", "count", "on"):
+        assert_close(ours[f"Typed3.{name}"], theirs[name].astype(float), name)
+    assert list(ours["Typed3.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]

@@ -116,8 +116,22 @@ class CoSimulation:
             if not isinstance(stated, (bool, str)) or stated not in FEEDTHROUGH:
                 raise CosimError(f"feedthrough of {instance}: give none (false) or all (true) (got {stated!r})")
             self.fmus[instance].declared_feedthrough = FEEDTHROUGH[stated]
+        driven = {}   # input -> what drives it
+        self._connect(connections, driven)
+        self.source_of = {dest: source for source, dest in self.connections}
+        self.signals = {}
+        for dest, spec in (signals or {}).items():
+            if dest in driven:
+                raise CosimError(f"{dest} is driven twice ({driven[dest]} and a signal)")
+            driven[dest] = "signal"
+            self.signals[dest] = self._signal(dest, spec, folder)
+        self.events = self._tables(inputs or {}, folder, driven) + [self._event(event) for event in events or ()]
+        self.events.sort(key=lambda e: e[0])
+        self.parameters = self.checked(parameters)
+
+    def _connect(self, connections, driven):
+        """self.connections [(source, dest)] and self.scaling {dest: (factor, offset)}, checked."""
         self.connections, self.scaling = [], {}
-        driven = {}
         for connection in connections:
             source, dest, scaling = parse_connection(connection)
             src, dst = self._var(source, ("output",)), self._var(dest, ("input",))
@@ -141,15 +155,11 @@ class CoSimulation:
             self.connections.append((source, dest))
             if scaling is not None:
                 self.scaling[dest] = scaling
-        self.source_of = {dest: source for source, dest in self.connections}
-        self.signals = {}
-        for dest, spec in (signals or {}).items():
-            if dest in driven:
-                raise CosimError(f"{dest} is driven twice ({driven[dest]} and a signal)")
-            driven[dest] = "signal"
-            self.signals[dest] = self._signal(dest, spec, folder)
-        self.events = []
-        for instance, table in (inputs or {}).items():
+
+    def _tables(self, inputs, folder, driven):
+        """Signals (into self.signals) and events [(time, changes)] of the input tables {instance: path}."""
+        events = []
+        for instance, table in inputs.items():
             if not isinstance(table, str):
                 raise CosimError(f"inputs of {instance}: give the path of a CSV table (got {table!r})")
             functions, changes = table_inputs(self.fmus[instance], instance, table, folder)
@@ -158,24 +168,25 @@ class CoSimulation:
                     raise CosimError(f"{dest} is driven twice ({driven[dest]} and the table {table})")
                 driven[dest] = f"the table {table}"
                 self.signals[dest] = f
-            self.events += changes
-        for event in events or ():
-            if not (isinstance(event, dict) and set(event) == {"time", "set"} and isinstance(event["set"], dict)
-                    and isinstance(event["time"], (int, float)) and not isinstance(event["time"], bool)
-                    and math.isfinite(event["time"])):
-                raise CosimError(f'an event is {{"time": seconds, "set": {{"instance.name": value}}}} (got {event!r})')
-            changes = {}
-            for name, value in event["set"].items():
-                var = self._var(name, ("parameter",))
-                if var.variability != "tunable":
-                    raise CosimError(f"{name} is {var.variability}, not tunable: an event cannot change it")
-                try:
-                    changes[name] = parse_value(value, var)
-                except ValueError as e:
-                    raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
-            self.events.append((float(event["time"]), changes))
-        self.events.sort(key=lambda e: e[0])
-        self.parameters = self.checked(parameters)
+            events += changes
+        return events
+
+    def _event(self, event):
+        """(time, {"instance.name": typed value}) of an event of a scenario, checked."""
+        if not (isinstance(event, dict) and set(event) == {"time", "set"} and isinstance(event["set"], dict)
+                and isinstance(event["time"], (int, float)) and not isinstance(event["time"], bool)
+                and math.isfinite(event["time"])):
+            raise CosimError(f'an event is {{"time": seconds, "set": {{"instance.name": value}}}} (got {event!r})')
+        changes = {}
+        for name, value in event["set"].items():
+            var = self._var(name, ("parameter",))
+            if var.variability != "tunable":
+                raise CosimError(f"{name} is {var.variability}, not tunable: an event cannot change it")
+            try:
+                changes[name] = parse_value(value, var)
+            except ValueError as e:
+                raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
+        return float(event["time"]), changes
 
     def _signal(self, dest, spec, folder):
         """The function of t a signal spec gives for the input `dest`; into an Integer, Enumeration or

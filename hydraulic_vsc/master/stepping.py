@@ -43,85 +43,115 @@ def recorded(fmu, causality):
 
 def run(system, stages, n, h, t0, stop_time, coupling, real_time=False, sink=None, tolerance=None,
         loop_tolerance=1e-10, loop_passes=100):
-    """Run the exchanges of `system` (a CoSimulation) over n steps of h; Results or RunFailed."""
-    columns, ports, order = [], [], [inst for stage in stages for inst in stage.members]
-    for inst in order:
-        fmu = system.fmus[inst]
-        fmu.instantiate(t0, stop_time, tolerance)
-        ins, outs = recorded(fmu, "input"), recorded(fmu, "output")
-        ports.append((inst, ins, outs))
-        columns += [f"{inst}.{x}" for x in ins + outs]
-    index = {name: i for i, name in enumerate(columns)}
-    # until read, a value is its variable's start value (0 without one): what a connected input gets in
-    # initialization mode, before the FMUs' outputs are read
-    values = [_start(system.variable(c)) for c in columns]
-    rows = np.empty((n + 1, len(columns)))
-    times = t0 + h * np.arange(n + 1)
-    state = dict(recorded=0, sent=0)
-
-    def flush():   # the rows not yet given to the sink
-        if sink is not None and state["recorded"] > state["sent"]:
-            sink.write(times[state["sent"]:state["recorded"]], rows[state["sent"]:state["recorded"]])
-            state["sent"] = state["recorded"]
-
-    def results(complete, error):
-        k = state["recorded"] if not complete else n + 1
-        return Results(times[:k], {c: rows[:k, i].copy() for i, c in enumerate(columns)}, complete, error,
-                       {name: list(fmu.log) for name, fmu in system.fmus.items()},
-                       {c: system.unit(c) for c in columns}, loops=[],
-                       unrecorded=[f"{inst}.{x}" for inst in order for x in system.fmus[inst].names("output")
-                                   if f"{inst}.{x}" not in index])
+    """Run the exchanges of `system` (a CoSimulation) over n steps of h; Results, or RunFailed (Interrupted)
+    with the rows computed so far."""
+    run = _Exchanges(system, stages, n, h, t0, stop_time, tolerance, sink)
     try:
-        plan = _initialize(system, ports, coupling, index, values, t0)
-        by_instance = dict(zip(order, plan))
+        plan = _initialize(system, run.ports, coupling, run.index, run.values, t0)
+        out = run.loop(plan, stages, real_time, loop_tolerance, loop_passes)
+    except CosimError as e:
+        run.flush()
+        raise RunFailed(str(e), run.results(False, str(e))) from None
+    except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
+        run.flush()
+        last = f" after t = {run.times[run.recorded - 1]:.6g} s" if run.recorded else ""
+        raise Interrupted(f"interrupted{last}", run.results(False, "interrupted")) from None
+    return out
+
+
+class _Exchanges:
+    """The columns, values and rows of one run, and its stepping loop."""
+
+    def __init__(self, system, stages, n, h, t0, stop_time, tolerance, sink):
+        self.system, self.n, self.h, self.t0, self.sink = system, n, h, t0, sink
+        self.order = [inst for stage in stages for inst in stage.members]
+        self.columns, self.ports = [], []
+        for inst in self.order:
+            fmu = system.fmus[inst]
+            fmu.instantiate(t0, stop_time, tolerance)
+            ins, outs = recorded(fmu, "input"), recorded(fmu, "output")
+            self.ports.append((inst, ins, outs))
+            self.columns += [f"{inst}.{x}" for x in ins + outs]
+        self.index = {name: i for i, name in enumerate(self.columns)}
+        # until read, a value is its variable's start value (0 without one): what a connected input gets in
+        # initialization mode, before the FMUs' outputs are read
+        self.values = [_start(system.variable(c)) for c in self.columns]
+        self.rows = np.empty((n + 1, len(self.columns)))
+        self.times = t0 + h * np.arange(n + 1)
+        self.recorded = self.sent = 0   # rows recorded, and given to the sink
+
+    def flush(self):
+        """Give the sink the rows not yet given to it."""
+        if self.sink is not None and self.recorded > self.sent:
+            self.sink.write(self.times[self.sent:self.recorded], self.rows[self.sent:self.recorded])
+            self.sent = self.recorded
+
+    def results(self, complete, error):
+        k, system = self.recorded, self.system
+        return Results(self.times[:k], {c: self.rows[:k, i].copy() for i, c in enumerate(self.columns)},
+                       complete, error, {name: list(fmu.log) for name, fmu in system.fmus.items()},
+                       {c: system.unit(c) for c in self.columns},
+                       unrecorded=[f"{inst}.{x}" for inst in self.order for x in system.fmus[inst].names("output")
+                                   if f"{inst}.{x}" not in self.index])
+
+    def read(self, p, t):
+        values = self.values
+        values[p.outputs] = p.read()
+        if not math.isfinite(sum(values[p.outputs])):
+            bad = next(c for c in self.columns[p.outputs] if not math.isfinite(values[self.index[c]]))
+            raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
+
+    def visit(self, p, t):
+        if p.write:
+            values = self.values
+            new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
+            p.write(new)
+            for i, v in zip(p.inputs, new):
+                values[i] = v
+
+    def solve(self, loop, t, tolerance, passes):
+        """Visit the loop's members until no value on its connections changes by more than `tolerance`
+        (relative, or of the nominal value) from one pass to the next; the number of passes it took."""
+        values = self.values
+        for done in range(1, passes + 1):
+            before = [values[i] for i in loop.watched]
+            for p in loop.ports:
+                self.visit(p, t)
+                if p.read:
+                    self.read(p, t)
+            change = max((abs(values[i] - b) / max(abs(values[i]), abs(b), s)
+                          for i, b, s in zip(loop.watched, before, loop.scales)), default=0.0)
+            if change <= tolerance:
+                return done
+        raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: a relative "
+                         f"change of {change:.3g} after {passes} passes (tolerance {tolerance:g})")
+
+    def schedule(self, plan, stages):
+        """(the visits of an exchange: ports and _Loops, the ports to read after doStep)."""
+        by_instance = dict(zip(self.order, plan))
         # jacobi's stages are the FMUs as listed, without loops: every output is a step old
-        visits = [_loop(s, [by_instance[m] for m in s.members], index, system) if s.loop else
+        visits = [_loop(s, [by_instance[m] for m in s.members], self.index, self.system) if s.loop else
                   by_instance[s.members[0]] for s in stages]
-        loops = [v for v in visits if isinstance(v, _Loop)]
-        most = {v.description: 0 for v in loops}
+        # a direct-feedthrough FMU read again before any user takes its outputs needs no read after doStep;
+        # a loop's members are read after it, their outputs being the loop's first guess
+        in_loop = {id(p) for v in visits if isinstance(v, _Loop) for p in v.ports}
+        reading = [p for p, later in zip(plan, self.system.users_later(self.order))
+                   if p.read and not (p.feeds and later and id(p) not in in_loop)]
+        return visits, reading
+
+    def loop(self, plan, stages, real_time, loop_tolerance, loop_passes):
+        """The exchanges: events, visits (loops iterated), the row, the steps; the Results."""
+        system, values, rows, h, t0, n, sink = self.system, self.values, self.rows, self.h, self.t0, self.n, self.sink
+        read, visit = self.read, self.visit
+        visits, reading = self.schedule(plan, stages)
+        most = {v.description: 0 for v in visits if isinstance(v, _Loop)}
         for p in plan:
             if p.read:
                 values[p.outputs] = p.read()
-        # a direct-feedthrough FMU read again before any user takes its outputs needs no read after doStep;
-        # a loop's members are read after it, their outputs being the loop's first guess
-        in_loop = {id(p) for v in loops for p in v.ports}
-        reading = [p for p, later in zip(plan, system.users_later(order))
-                   if p.read and not (p.feeds and later and id(p) not in in_loop)]
-
-        def read(p, t):
-            values[p.outputs] = p.read()
-            if not math.isfinite(sum(values[p.outputs])):
-                bad = next(c for c in columns[p.outputs] if not math.isfinite(values[index[c]]))
-                raise CosimError(f"{bad} is {values[index[bad]]} at t = {t:.6g} s")
-
-        def visit(p, t):
-            if p.write:
-                new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
-                p.write(new)
-                for i, v in zip(p.inputs, new):
-                    values[i] = v
-
-        def solve(loop, t):
-            """Visit the loop's members until no value on its connections changes by more than
-            loop_tolerance (relative, or of the nominal value); the number of passes."""
-            for passes in range(1, loop_passes + 1):
-                before = [values[i] for i in loop.watched]
-                for p in loop.ports:
-                    visit(p, t)
-                    if p.read:
-                        read(p, t)
-                change = max((abs(values[i] - b) / max(abs(values[i]), abs(b), s)
-                              for i, b, s in zip(loop.watched, before, loop.scales)), default=0.0)
-                if change <= loop_tolerance:
-                    return passes
-            raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: "
-                             f"a relative change of {change:.3g} after {loop_passes} passes "
-                             f"(tolerance {loop_tolerance:g})")
-
         started = time.perf_counter()
         overruns, worst = 0, 0.0
         if sink is not None:
-            sink.start(["time", *columns])
+            sink.start(["time", *self.columns])
         events = list(system.events)
         for k in range(n + 1):
             t = t0 + k * h
@@ -140,35 +170,25 @@ def run(system, stages, n, h, t0, stop_time, coupling, real_time=False, sink=Non
                     overruns, worst = overruns + 1, max(worst, late)
             for p in visits:
                 if p.__class__ is _Loop:
-                    passes = solve(p, t)
-                    if passes > most[p.description]:
-                        most[p.description] = passes
+                    most[p.description] = max(most[p.description], self.solve(p, t, loop_tolerance, loop_passes))
                     continue
                 visit(p, t)
                 if p.feeds:
                     read(p, t)
             rows[k] = values
-            state["recorded"] = k + 1
-            if state["recorded"] - state["sent"] >= FLUSH_EVERY or k == n:
-                flush()
+            self.recorded = k + 1
+            if self.recorded - self.sent >= FLUSH_EVERY or k == n:
+                self.flush()
             if k == n:
                 break
             for p in plan:
                 p.step(t, h)
             for p in reading:
                 read(p, t + h)
-    except CosimError as e:
-        flush()
-        raise RunFailed(str(e), results(False, str(e))) from None
-    except KeyboardInterrupt:   # Ctrl-C, or SIGTERM as the CLI maps it: keep the rows computed so far
-        flush()
-        last = f" after t = {times[state['recorded'] - 1]:.6g} s" if state["recorded"] else ""
-        raise Interrupted(f"interrupted{last}", results(False, "interrupted")) from None
-    out = results(True, "")
-    out.loop_s = time.perf_counter() - started
-    out.overruns, out.worst_late_s = overruns, worst
-    out.loops = list(most.items())
-    return out
+        out = self.results(True, "")
+        out.loop_s = time.perf_counter() - started
+        out.overruns, out.worst_late_s, out.loops = overruns, worst, list(most.items())
+        return out
 
 
 def _initialize(system, ports, coupling, index, values, t0):

@@ -142,7 +142,7 @@ class _Exchanges:
     def loop(self, plan, stages, real_time, loop_tolerance, loop_passes):
         """The exchanges: events, visits (loops iterated), the row, the steps; the Results."""
         system, values, rows, h, t0, n, sink = self.system, self.values, self.rows, self.h, self.t0, self.n, self.sink
-        read, visit = self.read, self.visit
+        read = self.read
         visits, reading = self.schedule(plan, stages)
         most = {v.description: 0 for v in visits if isinstance(v, _Loop)}
         for p in plan:
@@ -172,12 +172,16 @@ class _Exchanges:
                 if p.__class__ is _Loop:
                     most[p.description] = max(most[p.description], self.solve(p, t, loop_tolerance, loop_passes))
                     continue
-                visit(p, t)
+                if p.write:   # visit(p, t), written out: this is the loop's hottest path
+                    new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
+                    p.write(new)
+                    for i, v in zip(p.inputs, new):
+                        values[i] = v
                 if p.feeds:
                     read(p, t)
             rows[k] = values
             self.recorded = k + 1
-            if self.recorded - self.sent >= FLUSH_EVERY or k == n:
+            if k + 1 - self.sent >= FLUSH_EVERY or k == n:
                 self.flush()
             if k == n:
                 break

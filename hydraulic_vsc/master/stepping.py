@@ -101,14 +101,6 @@ class _Exchanges:
             bad = next(c for c in self.columns[p.outputs] if not math.isfinite(values[self.index[c]]))
             raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
 
-    def visit(self, p, t):
-        if p.write:
-            values = self.values
-            new = [values[s] if isinstance(s, int) else s(t) for s in p.sources]
-            p.write(new)
-            for i, v in zip(p.inputs, new):
-                values[i] = v
-
     def solve(self, loop, t, tolerance, passes):
         """Visit the loop's members until no value on its connections changes by more than `tolerance`
         (relative, or of the nominal value) from one pass to the next; the number of passes it took."""
@@ -116,7 +108,12 @@ class _Exchanges:
         for done in range(1, passes + 1):
             before = [values[i] for i in loop.watched]
             for p in loop.ports:
-                self.visit(p, t)
+                new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
+                if new == [values[i] for i in p.inputs]:
+                    continue   # the inputs it has: at one time point its outputs, as read, cannot change
+                p.write(new)
+                for i, v in zip(p.inputs, new):
+                    values[i] = v
                 if p.read:
                     self.read(p, t)
             change = max((abs(values[i] - b) / max(abs(values[i]), abs(b), s)
@@ -172,7 +169,7 @@ class _Exchanges:
                 if p.__class__ is _Loop:
                     most[p.description] = max(most[p.description], self.solve(p, t, loop_tolerance, loop_passes))
                     continue
-                if p.write:   # visit(p, t), written out: this is the loop's hottest path
+                if p.write:   # the driven inputs, from their sources
                     new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
                     p.write(new)
                     for i, v in zip(p.inputs, new):

@@ -250,7 +250,7 @@ def summary(results, args, elapsed, values):
     lines += [f"algebraic loop {loop}: solved at every exchange, in at most {passes} pass(es)"
               for loop, passes in results.loops]
     if results.unrecorded:
-        lines.append(f"not recorded (String outputs): {', '.join(results.unrecorded)}")
+        lines.append(f"outputs not recorded (not numbers): {', '.join(results.unrecorded)}")
     if args.real_time:
         lines.append(f"real time: {results.overruns} exchange(s) more than one step late"
                      + (f", the worst {results.worst_late_s * 1e3:.2f} ms" if results.overruns else ""))

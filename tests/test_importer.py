@@ -43,7 +43,7 @@ def test_every_type_against_fmpy(c_fmus, tmp_path):
                            "--input", str(table), "--set", "Typed.label=hello", "--set", "Typed.scale=2",
                            "--out", str(tmp_path / "typed.csv")], capture_output=True, text=True, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "not recorded (String outputs): Typed.name" in done.stdout and "no metrics" not in done.stderr
+    assert "outputs not recorded (not numbers): Typed.name" in done.stdout and "no metrics" not in done.stderr
     ours = api.read_csv(tmp_path / "typed.csv")
     theirs = fmpy_run(c_fmus["Typed"], table, 1.0, 0.1, OUTPUTS, {"scale": 2.0})
     assert len(theirs) == len(ours.time) == 11
@@ -172,3 +172,18 @@ def test_fmi3_types_against_fmpy(tmp_path):
     for name in ("r_sum", "count", "on"):
         assert_close(ours[f"Typed3.{name}"], theirs[name].astype(float), name)
     assert list(ours["Typed3.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
+
+
+@pytest.mark.parametrize("isolate", [False, True])
+def test_a_string_parameter_reaches_the_fmu(c_fmus, isolate):
+    from hydraulic_vsc.master.isolated import IsolatedFMU
+    from hydraulic_vsc.master import FMU
+    fmu = (IsolatedFMU if isolate else FMU)(c_fmus["Typed"], "t")
+    fmu.instantiate(0.0, 1.0)
+    try:
+        fmu.set(["label", "mode"], ["hello", 3], time=0.0)
+        fmu.enter_initialization()
+        fmu.call("exitInitializationMode")
+        assert fmu.call("getString", [1]) == [b"hello!"] and fmu.reader(["mode"])() == [3]
+    finally:
+        fmu.free()

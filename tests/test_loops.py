@@ -136,3 +136,15 @@ def test_libcosim_runs_the_silent_plants_loop(silent_plant, fmu_dir):
     mine = np.column_stack([ours[f"plant.{n}"][1:N + 1] for n in names])
     assert np.ptp(mine[:, 0]) > 20
     assert (np.abs(mine - theirs).max(axis=0) / np.ptp(mine, axis=0)).max() < 1e-9
+
+
+def test_a_sweep_takes_the_feedthrough_and_tolerance(silent_plant, fmu_dir, tmp_path):
+    from hydraulic_vsc import sweep
+    sc = api.load_scenario()
+    sc.signals, sc.stop_time = STEP, 0.2
+    rows, _ = sweep.run(sc, vary={"controller.K_sigma": [2000.0, 3000.0]}, swap={"plant": str(silent_plant)},
+                        build_dir=fmu_dir, out_dir=tmp_path / "s", workers=1, feedthrough={"plant": "none"},
+                        tolerance=1e-6)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    direct = api.run(sc, set={"controller.K_sigma": 3000.0}, build_dir=fmu_dir)
+    assert np.array_equal(api.read_csv(tmp_path / "s" / rows[1]["file"])["plant.F"], direct["plant.F"])

@@ -47,10 +47,11 @@ def test_set_swap_and_api_agree(tmp_path, fmu_dir):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--set", "plant.beta=-1"], "plant.beta must be >= 0"),
+    (["--set", "plant.beta=-1"], "beta must be > 0"),   # a strict bound: no declared min, the FMU says it
     (["--set", "plant.beta=nan"], "plant.beta must be finite"),
     (["--set", "plant.V_i=0"], "V_i must be > 0"),
-    (["--set", "plant.m_a=-3"], "plant.m_a must be >= 0"),
+    (["--set", "plant.m_a=-3"], "m_a must be > 0"),
+    (["--set", "plant.d=-3"], "plant.d must be >= 0"),   # a declared min: checked before the run
     (["--set", "controller.reaching_law=4"], "reaching_law must be <= 3"),
     (["--set", "controller.reaching_law=3", "--set", "controller.alpha=1"], "alpha must lie in (0, 1)"),
     (["--set", "plant.bogus=1"], "has no variable 'bogus'"),

@@ -75,6 +75,8 @@ def test_connections_signals_and_parameters_of_every_type(c_fmus, tmp_path):
      "signal a.n: a.n is Integer: its signal's values must be whole numbers"),
     (dict(signals={"a.flag": {"type": "constant", "value": 2}}), "a.flag is Boolean: its signal's values must be 0 or 1"),
     (dict(signals={"a.n": {"type": "ramp", "start_time": 0, "duration": 1, "final": 3}}), "not a ramp"),
+    (dict(signals={"a.mode": {"type": "step", "time": 0.5, "initial": 1, "final": 4}}),
+     "a.mode is an Enumeration of off \\(1\\), low \\(2\\), high \\(3\\): its signal's values must be among them"),
     (dict(connections=[("a.count", "b.r")]), r"cannot connect a.count \(Integer\) to b.r \(Real\)"),
     (dict(connections=[("a.name", "b.label")]), "b.label is parameter, expected input"),
     (dict(parameters={"a.label": 3}), "label is String: give a string"),

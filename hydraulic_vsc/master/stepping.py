@@ -222,6 +222,7 @@ def _initialize(system, ports, coupling, index, values, t0):
 
 
 def _start(var):
+    """The variable's start value as a number, 0 if it has none."""
     start = var.start
     if start is None or start == "":
         return 0.0
@@ -240,6 +241,7 @@ def _typed(value, var):
 
 
 def _loop(stage, ports, index, system):
+    """The _Loop of a Stage: the columns its connections carry, and the floor of each one's relative test."""
     watched = sorted({index[source] for source, _ in stage.connections})
     scales = []
     for i in watched:

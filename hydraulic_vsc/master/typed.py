@@ -98,13 +98,17 @@ def parse_value(text_or_value, var):
 
 
 def check_number(value, var):
-    """A signal's value for the numeric input `var`: whole for Integer and Enumeration, 0 or 1 for Boolean;
-    ValueError otherwise."""
+    """A signal's value for the numeric input `var`: whole for Integer, one of the items for Enumeration,
+    0 or 1 for Boolean; ValueError otherwise."""
     kind = family(var)
     if kind == "Boolean" and value not in (0, 1):
         raise ValueError(f"is Boolean: its signal's values must be 0 or 1 (got {value!r})")
     if kind in ("Integer", "Enumeration") and not float(value).is_integer():
         raise ValueError(f"is {var.type}: its signal's values must be whole numbers (got {value!r})")
+    items = _enumeration_items(var) if kind == "Enumeration" else None
+    if items and int(value) not in items.values():
+        raise ValueError(f"is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())}: its "
+                         f"signal's values must be among them (got {value!r})")
 
 
 def _groups(variables, fmi3):

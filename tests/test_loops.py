@@ -148,3 +148,39 @@ def test_a_sweep_takes_the_feedthrough_and_tolerance(silent_plant, fmu_dir, tmp_
     assert [r["status"] for r in rows] == ["ok", "ok"]
     direct = api.run(sc, set={"controller.K_sigma": 3000.0}, build_dir=fmu_dir)
     assert np.array_equal(api.read_csv(tmp_path / "s" / rows[1]["file"])["plant.F"], direct["plant.F"])
+
+
+@pytest.fixture(scope="module")
+def silent_c_plant(c_plant, tmp_path_factory):
+    return without_dependencies(c_plant, tmp_path_factory.mktemp("silent_c") / "SilentC.fmu")
+
+
+def test_the_c_plant_silent_on_dependencies_gives_its_declared_trajectory(c_plant, silent_c_plant, fmu_dir, tmp_path):
+    from test_interop import c_scenario
+    def run(plant):
+        sc = c_scenario(plant, tmp_path)
+        sc.parameters.pop("plant.valve_dynamics")   # the base's, for the project's plant
+        return api.run(sc, stop_time=0.8, build_dir=fmu_dir)
+    declared, silent = run(c_plant), run(silent_c_plant)
+    assert declared.loops == [] and [passes for _, passes in silent.loops] == [2]
+    assert np.ptp(declared["controller.F"]) > 100
+    assert_same(silent, declared)
+
+
+@pytest.mark.parametrize("which", ["python", "c"])
+def test_a_silent_plant_alone_equals_fmpy(which, silent_plant, silent_c_plant, tmp_path):
+    """Each silent plant alone, its command from a table with a jump, against fmpy.simulate_fmu: the plants'
+    outputs are states, so fmpy's recording before the next inputs does not shift them."""
+    from fmpy import simulate_fmu
+    fmu, u = (silent_plant, "u") if which == "python" else (silent_c_plant, "valve_cmd")
+    table = tmp_path / "in.csv"
+    table.write_text(f"time,{u}\n0,0\n0.06,0\n0.06,4\n0.15,-2\n0.3,1\n")
+    ours = api.run(api.fmu_scenario(fmu, table), stop_time=0.3, step=H)
+    signals = np.genfromtxt(table, delimiter=",", names=True)
+    outputs = [n.split(".", 1)[1] for n in ours.columns if n.split(".", 1)[1] != u]
+    theirs = simulate_fmu(str(fmu), start_time=0.0, stop_time=0.3, output_interval=H, input=signals, output=outputs)
+    assert len(theirs) == len(ours.time) == 101 and len(outputs) >= 5
+    for name in outputs:
+        mine = ours[f"{fmu.stem}.{name}"]
+        assert np.abs(mine - theirs[name]).max() <= 1e-12 * max(np.ptp(theirs[name]), 1e-300), name
+    assert np.ptp(ours[f"{fmu.stem}.{outputs[0]}"]) > 0

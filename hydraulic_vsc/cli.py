@@ -14,7 +14,7 @@ from pathlib import Path
 from . import api, build as builder, sweep
 from .analysis import metrics, plots
 from .files import atomic_open
-from .master import COUPLINGS, FMU, CosimError, Interrupted, RunFailed, request_stop
+from .master import COUPLINGS, CosimError, Interrupted, RunFailed, request_stop
 from .scenario import BASELINE
 
 
@@ -65,7 +65,12 @@ def _axis(text):
     return name, values
 
 
-def _solver_options(p):
+def _solver_options(p, single=False):
+    if single:
+        p.add_argument("--fmu", metavar="MODEL.fmu", help="run this one FMU (instead of a scenario), with the step "
+                                                          "and stop time of its DefaultExperiment unless given")
+        p.add_argument("--input", metavar="MODEL_in.csv", help="with --fmu: a CSV table of its inputs and tunable "
+                                                               "parameters (time, then a column per variable)")
     p.add_argument("--feedthrough", action="append", default=[], type=_assignment, metavar="INSTANCE=none|all",
                    help="what the FMU's outputs depend on directly, over its model description: none (skip the "
                         "algebraic loop an FMU silent on it makes) or all inputs (repeatable)")
@@ -139,11 +144,7 @@ def parser():
     r.add_argument("--step", type=_number, help="exchange step in s (default: the scenario's, 0.003)")
     r.add_argument("--stop-time", type=_number, help="stop time in s (default: the scenario's)")
     r.add_argument("--coupling", choices=COUPLINGS, help="gauss-seidel (default) or jacobi; see README")
-    r.add_argument("--fmu", metavar="MODEL.fmu", help="run this one FMU (instead of a scenario), with the step and "
-                                                      "stop time of its DefaultExperiment unless given")
-    r.add_argument("--input", metavar="MODEL_in.csv", help="with --fmu: a CSV table of its inputs and tunable "
-                                                           "parameters (time, then a column per variable)")
-    _solver_options(r)
+    _solver_options(r, single=True)
     r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
@@ -341,24 +342,8 @@ def cmd_report(args):
 
 
 def cmd_info(args):
-    fmu = FMU(args.fmu, "fmu")
-    md = fmu.md
-    print(f"{md.modelName} (FMI {md.fmiVersion} co-simulation, {md.generationTool})")
-    if md.description:
-        print(md.description)
-    for causality in ("input", "output", "parameter"):
-        names = fmu.names(causality)
-        if not names:
-            continue
-        print(f"\n{causality}s:")
-        for name in names:
-            v = fmu.variables[name]
-            rng = f"[{v.min if v.min is not None else ''}, {v.max if v.max is not None else ''}]" \
-                if v.min is not None or v.max is not None else ""
-            items = getattr(v.declaredType, "items", None) if v.type == "Enumeration" else None
-            rng = "{" + ", ".join(f"{i.name}={i.value}" for i in items) + "}" if items else rng
-            print(f"  {name:<16}{v.type:<12}{v.unit or '':<8}{'' if v.start is None else v.start:<22}{rng:<17} "
-                  f"{v.description or ''}")
+    from . import validate
+    print(validate.describe(args.fmu))
 
 
 def _stop(signum, frame):

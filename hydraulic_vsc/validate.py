@@ -90,6 +90,28 @@ def interface_check(path, instance=None, names=None):
     return check
 
 
+def describe(path):
+    """hydraulic-vsc info: the FMU's interface as text, every variable with its type, unit, start, range (an
+    Enumeration's items) and description."""
+    fmu = FMU(path, "fmu")
+    md = fmu.md
+    lines = [f"{md.modelName} (FMI {md.fmiVersion} co-simulation, {md.generationTool})"] + \
+        ([md.description] if md.description else [])
+    for causality in ("input", "output", "parameter"):
+        names = fmu.names(causality)
+        if names:
+            lines.append(f"\n{causality}s:")
+        for name in names:
+            v = fmu.variables[name]
+            rng = f"[{v.min if v.min is not None else ''}, {v.max if v.max is not None else ''}]" \
+                if v.min is not None or v.max is not None else ""
+            items = getattr(v.declaredType, "items", None) if v.type == "Enumeration" else None
+            rng = "{" + ", ".join(f"{i.name}={i.value}" for i in items) + "}" if items else rng
+            lines.append(f"  {name:<16}{v.type:<12}{v.unit or '':<8}{'' if v.start is None else v.start:<22}"
+                         f"{rng:<17} {v.description or ''}")
+    return "\n".join(lines)
+
+
 def validate(path):
     """[(subject, [Check])] for an .fmu or an .ssp file."""
     path = Path(path)

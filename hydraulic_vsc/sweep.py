@@ -23,6 +23,7 @@ from . import api
 from .analysis import metrics
 from .files import atomic_open
 from .master import COUPLINGS, CoSimulation, CosimError, Interrupted, RunFailed, check_time_grid, stop_requested
+from .master.cosim import check_loop_settings
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
 TABLE = "table.csv"
@@ -149,6 +150,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                              feedthrough={**sc.feedthrough, **(feedthrough or {})},
                              tolerance=tolerance if tolerance is not None else sc.tolerance)
     parameters = {**sc.parameters, **(set or {})}
+    check_loop_settings(sc.tolerance, sc.loop_tolerance, sc.loop_passes)
     system = None
     for point in points:   # bad names and values fail here, in one line, before any run starts
         settings, options = split_point(point)

@@ -174,6 +174,9 @@ def test_fmi3_types_against_fmpy(tmp_path):
     for name in ("r_sum", "count", "on"):
         assert_close(ours[f"Typed3.{name}"], theirs[name].astype(float), name)
     assert list(ours["Typed3.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
+    assert ours.unrecorded == ["Typed3.pair"]   # an array: not recorded, not connected
+    with pytest.raises(CosimError, match="Array variables are not connected"):
+        CoSimulation({"a": tmp_path / "Typed3.fmu", "b": tmp_path / "Typed3.fmu"}, [("a.pair", "b.r")])
 
 
 @pytest.mark.parametrize("isolate", [False, True])

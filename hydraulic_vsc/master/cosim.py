@@ -138,7 +138,8 @@ class CoSimulation:
             if src.type != dst.type:
                 raise CosimError(f"cannot connect {source} ({src.type}) to {dest} ({dst.type})")
             if family(src) not in NUMERIC:
-                raise CosimError(f"{source} -> {dest}: {src.type} variables are not connected by this master "
+                raise CosimError(f"{source} -> {dest}: {family(src) or src.type} variables are not connected by "
+                                 f"this master "
                                  f"(it connects {', '.join(NUMERIC)})")
             if scaling is not None and family(src) != "Real":
                 raise CosimError(f"{source} -> {dest}: only Real connections take a factor and offset")

@@ -20,8 +20,9 @@ _FMI2_CALLS = {"Enumeration": "Integer"}
 
 
 def family(var):
-    """The variable's type family (Real, Integer, Enumeration, Boolean, String), None for Binary or Clock."""
-    return FAMILY.get(var.type)
+    """The variable's type family (Real, Integer, Enumeration, Boolean, String); "Array" for an FMI 3.0
+    array variable, None for Binary or Clock: neither is recorded, connected or set."""
+    return "Array" if getattr(var, "dimensions", None) else FAMILY.get(var.type)
 
 
 def call_type(var, fmi3):
@@ -89,7 +90,8 @@ def parse_value(text_or_value, var):
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite (got {v!r})")
     else:
-        raise ValueError(f"{name} has type {var.type}, which this master does not set")
+        raise ValueError(f"{name} has type {var.type}{' (an array)' if kind == 'Array' else ''}, which this "
+                         f"master does not set")
     if var.min is not None and value < float(var.min):
         raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
     if var.max is not None and value > float(var.max):

@@ -18,6 +18,7 @@ from pathlib import Path
 from .files import atomic_open
 from .master import FMU, CosimError, parse_value
 from .master.cosim import parse_connection, split, unit_of
+from .master.typed import family
 from .master.unzip import unzip_to_temp
 from .scenario import Scenario
 from .hvsc_spec.signals import CODES
@@ -53,11 +54,12 @@ def source_parameters(spec, dest):
 
 def _typed(parent, var, value=None):
     """<ssc:Real unit=.../> (or ssv:Real value=... with `value`) for a model variable."""
-    kind = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}.get(var.type, "String")
+    kind = {"Enumeration": "Integer"}.get(family(var), family(var) or "String")   # an Enumeration's value is its number
     prefix = "ssv" if value is not None else "ssc"
     el = ET.SubElement(parent, _q(f"{prefix}:{kind}"))
     if value is not None:
-        el.set("value", str(value).lower() if isinstance(value, bool) else repr(value))
+        el.set("value", str(value).lower() if isinstance(value, bool) else value if isinstance(value, str)
+               else repr(value))
     if kind == "Real" and unit_of(var):
         el.set("unit", unit_of(var))
     return el

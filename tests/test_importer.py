@@ -192,3 +192,15 @@ def test_a_string_parameter_reaches_the_fmu(c_fmus, isolate):
         assert fmu.call("getString", [1]) == [b"hello!"] and fmu.reader(["mode"])() == [3]
     finally:
         fmu.free()
+
+
+def test_an_ssp_archive_carries_typed_connections_and_a_string(c_fmus, tmp_path):
+    shutil.copy(c_fmus["Typed"], tmp_path / "Typed.fmu")
+    (tmp_path / "s.json").write_text('{"fmus": {"a": "Typed.fmu", "b": "Typed.fmu"}, "connections": [["a.count", "b.n"], '
+                                     '["a.level", "b.mode"], ["a.on", "b.flag"]], "parameters": {"a.label": "hello", '
+                                     '"b.inc": 3, "a.mode": "high"}, "step": 0.1, "stop_time": 1}')
+    back = api.load_scenario(api.export_ssp(tmp_path / "s.json", tmp_path / "s.ssp"))
+    assert back.parameters == {"a.label": "hello", "b.inc": "3", "a.mode": "3"}   # typed when the system is made
+    assert sorted(map(tuple, back.connections)) == [("a.count", "b.n"), ("a.level", "b.mode"), ("a.on", "b.flag")]
+    mine, theirs = api.run(tmp_path / "s.json"), api.run(back)
+    assert all(np.array_equal(mine[c], theirs[c]) for c in mine.columns)

@@ -102,7 +102,7 @@ class FMU:
         self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
         experiment = self.md.defaultExperiment
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
-        self.declared_feedthrough = None   # None: as ModelStructure says; False: no output depends on inputs
+        self.declared_feedthrough = None   # None: as ModelStructure says; False: no output on an input; True: all
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance

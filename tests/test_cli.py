@@ -158,9 +158,12 @@ def test_rows_are_written_as_the_run_goes_and_a_killed_run_leaves_no_final_file(
 def test_the_wheel_installs_one_top_level_name(tmp_path):
     """pip puts only hydraulic_vsc into site-packages: the model folders go inside its namespace, not beside it."""
     import zipfile
-    root = Path(__file__).parent.parent
+    import shutil
+    source = tmp_path / "source"   # a copy: building in place would leave build/lib and egg-info behind
+    shutil.copytree(Path(__file__).parent.parent, source,
+                    ignore=shutil.ignore_patterns(".git", "build", "__pycache__", "*.egg-info", ".hypothesis"))
     done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-                           "-w", str(tmp_path), str(root)], capture_output=True, text=True)
+                           "-w", str(tmp_path), str(source)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     wheel, = tmp_path.glob("hydraulic_vsc-*.whl")
     names = zipfile.ZipFile(wheel).namelist()

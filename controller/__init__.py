@@ -1,7 +1,11 @@
-"""The VSC force control law of the paper (eq 22 with three reaching laws), independent of FMI."""
+"""The VSC force control law of the paper (eq 22 with three reaching laws) and a second structure beyond it
+(controller.integral), independent of FMI."""
 from .law import Command, Slope, control, gamma, reaching_term, reaching_time, sgn, xi
-from .parameters import (CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER, PRINTED_FORM, RATE_FORM,
+from .integral import IntegralSlidingMode, hydraulic_stiffness, rate_scale
+from .parameters import (CONSTANT, CONSTANT_PLUS_PROPORTIONAL, EQ22, INTEGRAL, POWER, PRINTED_FORM, RATE_FORM,
                          ControllerParameters)
+from .sampled import ForceController
 
 __all__ = ["Command", "Slope", "ControllerParameters", "control", "gamma", "reaching_term", "reaching_time", "sgn",
-           "xi", "CONSTANT", "CONSTANT_PLUS_PROPORTIONAL", "POWER", "RATE_FORM", "PRINTED_FORM"]
+           "xi", "ForceController", "IntegralSlidingMode", "hydraulic_stiffness", "rate_scale", "EQ22", "INTEGRAL",
+           "CONSTANT", "CONSTANT_PLUS_PROPORTIONAL", "POWER", "RATE_FORM", "PRINTED_FORM"]

@@ -9,6 +9,7 @@ from ..hvsc_spec import PSI, check_fields, param as _p
 
 CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER = 1, 2, 3
 RATE_FORM, PRINTED_FORM = 1, 2
+EQ22, INTEGRAL = 1, 2     # control structures: the paper's eq (22); the integral sliding mode (controller.integral)
 
 
 @dataclass
@@ -46,6 +47,18 @@ class ControllerParameters:
     beta: float = _p(689e6, "Pa", "effective bulk modulus (Table 1)", min=0.0, positive=True)
     p_s: float = _p(2650 * PSI, "Pa", "supply pressure (2650 psi)", min=0.0, positive=True)
     p_e: float = _p(0.0, "Pa", "return pressure", min=0.0)
+    # --- the second control structure, beyond the paper (controller/integral.py); eq (22) ignores these
+    structure: int = _p(EQ22, "1", "control structure: 1 the paper's eq (22); 2 beyond the paper, an integral "
+                        "sliding mode s = sigma + z on a stiffness-scaled, low-passed rate demand that keeps a "
+                        "fraction lambda_v of eq (22)'s velocity term (README, docs/REPRODUCTION.md)", min=1, max=2)
+    K_s: float = _p(15.0, "1/s", "structure 2: gain on the integral sliding variable s, rate demand "
+                    "-gamma(sigma) - K_s s", min=0.0)
+    lambda_v: float = _p(0.2, "1", "structure 2: the fraction lambda of eq (22)'s velocity term kept "
+                         "(0: none, 1: all of it)", min=0.0, max=1.0)
+    T_f: float = _p(0.008, "s", "structure 2: time constant of the first-order low-pass on the rate demand "
+                    "(0: none)", min=0.0)
+    k_e: float = _p(75e3, "N/m", "structure 2: the controller's nominal environment stiffness (Table 1), "
+                    "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e", min=0.0, positive=True)
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""
@@ -58,3 +71,7 @@ class ControllerParameters:
             raise ValueError(f"alpha must lie in (0, 1) for the power reaching law (got {self.alpha!r})")
         if self.p_e >= self.p_s:
             raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")
+        if self.structure not in (EQ22, INTEGRAL):
+            raise ValueError(f"structure must be 1 or 2 (got {self.structure!r})")
+        if self.structure == INTEGRAL and self.gain_form != RATE_FORM:
+            raise ValueError("structure 2 works in rate form: gain_form must be 1 with structure 2")

@@ -5,7 +5,7 @@ the master samples the measurements at t_k and the command u_k is held over [t_k
 """
 from pythonfmu import DefaultExperiment, Fmi2Causality as C
 
-from hvsc_model.controller import ControllerParameters, Slope, control
+from hvsc_model.controller import ControllerParameters, ForceController
 from hvsc_fmi import DescribedSlave
 
 INPUTS = (("F", "N", "measured hydraulic force"),
@@ -13,14 +13,17 @@ INPUTS = (("F", "N", "measured hydraulic force"),
           ("v", "m/s", "measured piston velocity"),
           ("p_i", "Pa", "measured inlet chamber pressure"),
           ("p_o", "Pa", "measured outlet chamber pressure"))
-OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22)"),
-           ("u_c", "1", "continuous part of the command, (A_i^2 + A_o^2) v / (k_sp xi)"),
-           ("u_n", "1", "reaching-law part of the command, R / (k_sp xi)"),
-           ("sigma", "N", "sliding variable sigma = F - F_d, eq (9)"))
+OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22) (structure 2: the same sum)"),
+           ("u_c", "1", "velocity part of the command, (A_i^2 + A_o^2) v / (k_sp xi) (structure 2: lambda_v "
+                        "times it)"),
+           ("u_n", "1", "reaching-law part of the command, R / (k_sp xi) (structure 2: the scaled, low-passed "
+                        "rate demand, (V_i/beta) g r_f / (k_sp xi))"),
+           ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (both structures)"))
 
 
 class VSCForceController(DescribedSlave):
-    description = "Variable-structure (sliding-mode) force controller, eq (22), three reaching laws"
+    description = ("Variable-structure (sliding-mode) force controller, eq (22), three reaching laws; structure 2: "
+                   "an integral sliding mode for a valve with a lag")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
 
     def __init__(self, **kwargs):
@@ -29,7 +32,7 @@ class VSCForceController(DescribedSlave):
         self.F = self.F_d = self.v = 0.0
         self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
         self._command = None
-        self.slope = Slope()   # of v, for the T_lead option
+        self.law = ForceController(self.params)   # the control law and its memory
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
                          setter=lambda value, name=name: self._set_input(name, value))
@@ -48,8 +51,7 @@ class VSCForceController(DescribedSlave):
     @property
     def command(self):
         if self._command is None:
-            self._command = control(self.params, self.F, self.F_d, self.v, self.p_i, self.p_o,
-                                    self.slope.value(self.v))
+            self._command = self.law.command(self.F, self.F_d, self.v, self.p_i, self.p_o)
         return self._command
 
     def exit_initialization_mode(self):
@@ -60,6 +62,7 @@ class VSCForceController(DescribedSlave):
         self._command = None
 
     def do_step(self, current_time, step_size):
-        self.slope.advance(self.v, step_size)
-        self._command = None   # with T_lead the command depends on the sample before
+        self.command   # the sample at current_time, which the law's memory takes in
+        self.law.advance(step_size)
+        self._command = None   # the next command depends on this sample (T_lead, structure 2)
         return True

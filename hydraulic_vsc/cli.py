@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from . import api, build as builder, sweep
-from .analysis import metrics, plots
+from .analysis import metrics, plots, targets
 from .files import atomic_open
 from .master import COUPLINGS, FMU, CosimError, Interrupted, RunFailed, request_stop
 from .scenario import BASELINE
@@ -228,6 +228,7 @@ def summary(results, args, elapsed, values):
     if values:
         lines.append("metrics (after the reference step): " + ", ".join(
             f"{k} {'-' if v is None else f'{v:.4g}'}" for k, v in values.items()))
+        lines += targets.summary_lines(values, args.scenario)
     return "\n".join(lines)
 
 

@@ -1,0 +1,159 @@
+"""The controller's structure 2 (controller/integral.py): the law worked by hand, the FMU in the master against
+a loop written directly on the modules, its behaviour over repeated steps and at start-up, its parameters
+checked, eq (22) untouched by them, and the regression tests of issue 11: `rig-targets` meets the four targets
+in every case of the issue's table."""
+import math
+
+import numpy as np
+import pytest
+
+from hydraulic_vsc import api
+from hydraulic_vsc.analysis import metrics, targets
+from hydraulic_vsc.controller import ControllerParameters, IntegralSlidingMode, xi
+from hydraulic_vsc.plant import HydraulicActuator, PlantParameters
+
+A, V, BETA, KSP = 6.33e-4, 0.33e-4, 689e6, 12e-5
+DESIGN = dict(structure=2, K_sigma=2100.0, phi=50.0, K_s=15.0, lambda_v=0.2, T_f=0.008, k_e=75e3)
+
+
+def test_the_law_by_hand_over_three_samples():
+    """s = sigma + z starts at 0; z integrates gamma and takes the change of F_d; r = -gamma - K_s s is
+    low-passed by backward Euler with the step just taken; u = [lambda (A_i^2 + A_o^2) v + (V_i/beta) g r_f] /
+    (k_sp xi), g = 1 + (1 - lambda) k_h / k_e."""
+    p = ControllerParameters(**DESIGN)
+    law = IntegralSlidingMode(p)
+    g = 1 + 0.8 * (2 * A * A * BETA / V) / 75e3
+    xi_ext = xi(p, 10e6, 8e6, extending=True)
+
+    c = law.command(F=200.0, F_d=1000.0, v=0.01, p_i=10e6, p_o=8e6)
+    r = 2100.0                                       # gamma(-800) = -2100 outside the 50 N layer, s = 0
+    assert c.sigma == -800.0 and c.xi == pytest.approx(xi_ext, rel=1e-12)
+    assert c.u_c == pytest.approx(0.2 * 2 * A * A * 0.01 / (KSP * xi_ext), rel=1e-12)
+    assert c.u_n == pytest.approx(V / BETA * g * r / (KSP * xi_ext), rel=1e-12)
+    assert c.u == pytest.approx(c.u_c + c.u_n, rel=1e-15)
+    law.advance(0.003)                               # z = 800 + 0.003 * (-2100) = 793.7
+
+    c = law.command(F=210.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
+    s = -790.0 + 793.7
+    r_f = (0.008 * 2100.0 + 0.003 * (2100.0 - 15.0 * s)) / 0.011
+    assert c.u_c == 0.0 and c.u_n == pytest.approx(V / BETA * g * r_f / (KSP * xi_ext), rel=1e-9)
+    law.advance(0.003)                               # z = 793.7 - 6.3
+
+    c = law.command(F=220.0, F_d=1200.0, v=0.0, p_i=10e6, p_o=8e6)   # a new step: z moves with F_d
+    s2 = -980.0 + (787.4 + 200.0)
+    r_f2 = (0.008 * r_f + 0.003 * (2100.0 - 15.0 * s2)) / 0.011
+    assert c.u_n == pytest.approx(V / BETA * g * r_f2 / (KSP * xi_ext), rel=1e-9)
+
+
+def test_the_integral_is_held_while_the_command_saturates():
+    p = ControllerParameters(**{**DESIGN, "u_max": 1e-3})
+    law = IntegralSlidingMode(p)
+    c = law.command(F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
+    assert c.u == 1e-3
+    law.advance(0.003)
+    assert law.z == 1000.0                           # not 1000 - 0.003 * 2100
+
+
+def direct_loop(h, stop, steps, controller, valve_dynamics=True, jacobi=False):
+    """The loop on the plant and controller modules, without FMI: sample, command, hold over h (gauss-seidel);
+    under jacobi the plant holds over [t_k, t_(k+1)) the controller's output after its step from t_(k-1): the
+    command of the samples at t_(k-1) from the memory at t_k, as FMI defines an output after doStep.
+    steps: [(time, F_d)] from F_d = 0."""
+    plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
+    law = IntegralSlidingMode(ControllerParameters(**controller))
+    F, held = [], 0.0
+    for k in range(int(round(stop / h)) + 1):
+        F_d = ([0.0] + [f for t, f in steps if k * h >= t - 1e-12])[-1]
+        o = plant.outputs
+        c = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"])
+        F.append(o["F"])
+        plant.set_command(held if jacobi else c.u)
+        law.advance(h)
+        held = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"]).u
+        plant.advance(h)
+    return np.array(F)
+
+
+def stepped(steps):
+    return {"controller.F_d": {"type": "table", "file": "steps.csv", "interpolation": "hold"}}, \
+        "time,value\n0,0\n" + "".join(f"{t},{f}\n" for t, f in steps)
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_fmus_in_the_master_equal_the_direct_loop_over_repeated_steps(fmu_dir, tmp_path, coupling):
+    """Steps 0 -> 1000 -> 400 N on the rig: the wrapper adds nothing to the law's memory; each step is met like
+    the first (no reaching phase, s continuous), and nothing moves before the first (start-up at rest)."""
+    steps = [(0.1, 1000.0), (1.0, 400.0)]
+    signals, text = stepped(steps)
+    (tmp_path / "steps.csv").write_text(text)
+    sc = api.load_scenario("rig-targets")
+    sc.signals, sc.folder = signals, tmp_path
+    res = api.run(sc, stop_time=1.8, coupling=coupling, build_dir=fmu_dir)
+    F = direct_loop(0.003, 1.8, steps, DESIGN, jacobi=coupling == "jacobi")
+    assert len(F) == len(res["plant.F"]) and np.max(np.abs(F - res["plant.F"])) < 1e-9 * 1000.0
+    t = res.time
+    assert np.all(F[t < 0.1] == 0.0)
+    levels = [0.0] + [f for _, f in steps]
+    ends = [t0 for t0, _ in steps[1:]] + [1.8]
+    for (t0, level), previous, t1 in zip(steps, levels, ends):
+        window, change = F[(t >= t0) & (t < t1)], level - previous
+        assert np.max((window - level) * np.sign(change)) < 0.1 * abs(change)    # overshoot < 10 %
+        assert abs(window[-1] - level) < 10.0                                    # settled before the next
+
+
+def test_default_structure_ignores_the_new_parameters(fmu_dir):
+    """eq (22) (structure 1, the default) gives the same numbers bit for bit whatever structure 2's values."""
+    a = api.run(stop_time=5.5, build_dir=fmu_dir)
+    b = api.run(stop_time=5.5, set={"controller.K_s": 3.0, "controller.lambda_v": 0.7, "controller.T_f": 0.1,
+                                    "controller.k_e": 1e5}, build_dir=fmu_dir)
+    assert all(np.array_equal(a[n], b[n]) for n in a.columns)
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    ({"structure": 3}, "structure"), ({"structure": 0}, "structure"), ({"lambda_v": 1.5}, "lambda_v"),
+    ({"lambda_v": -0.1}, "lambda_v"), ({"T_f": -1e-3}, "T_f"), ({"k_e": 0.0}, "k_e"), ({"K_s": -1.0}, "K_s"),
+    ({"K_s": math.inf}, "K_s"), ({"structure": 2, "gain_form": 2}, "gain_form"),
+])
+def test_invalid_parameters(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        ControllerParameters(**kwargs).validate()
+
+
+def test_a_bad_parameter_through_the_fmu_is_a_one_line_error(fmu_dir):
+    with pytest.raises(api.CosimError, match="structure"):
+        api.run("rig-targets", set={"controller.structure": 3}, stop_time=0.1, build_dir=fmu_dir)
+    with pytest.raises(api.CosimError, match="gain_form"):
+        api.run("rig-targets", set={"controller.gain_form": 2}, stop_time=0.1, build_dir=fmu_dir)
+
+
+# --- the regression tests of issue 11: one set of gains, every case of the table ---------------------------
+CASES = {"rig": ({}, None), "rig, jacobi": ({}, "jacobi"), "k_e x0.5": ({"plant.k_e": 37.5e3}, None),
+         "k_e x2": ({"plant.k_e": 150e3}, None), "beta x0.7": ({"plant.beta": 0.7 * 689e6}, None),
+         "tau 25 ms": ({"plant.tau": 0.025}, None), "tau 50 ms": ({"plant.tau": 0.05}, None),
+         "design model": ({"plant.valve_dynamics": False}, None)}
+
+
+@pytest.fixture(scope="module")
+def rig_cases(fmu_dir):
+    return {name: metrics.of_results(api.run("rig-targets", set=s, coupling=c, build_dir=fmu_dir))
+            for name, (s, c) in CASES.items()}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_rig_targets_meets_the_four_targets(rig_cases, case):
+    values = rig_cases[case]
+    assert targets.missed(values) == [], values
+    assert 0.4 <= values["reaching_time_s"] <= 0.6 and values["overshoot_pct"] < 10
+    assert values["steady_state_error_N"] < 10 and values["chattering_rms_N"] < 1
+
+
+def test_the_baseline_misses_them_and_its_summary_names_rig_targets():
+    values = {"reaching_time_s": 3.05, "overshoot_pct": 59.9, "steady_state_error_N": 535.0,
+              "chattering_rms_N": 0.0015}
+    assert targets.missed(values) == ["reaching_time_s", "overshoot_pct", "steady_state_error_N"]
+    lines = targets.summary_lines(values, None)
+    assert "reaching_time_s 3.05 (0.4-0.6 s) MISSED" in lines[0] and "chattering_rms_N 0.0015 (< 1 N) met" in lines[0]
+    assert "hydraulic-vsc run rig-targets" in lines[-1]
+    assert targets.missed({**values, "reaching_time_s": None})[0] == "reaching_time_s"
+    good = {"reaching_time_s": 0.6, "overshoot_pct": 9.99, "steady_state_error_N": 0.0, "chattering_rms_N": 0.5}
+    assert targets.summary_lines(good, "rig-targets")[-1] == "targets: all 4 met"

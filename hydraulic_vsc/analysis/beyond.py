@@ -214,8 +214,8 @@ def fault_section(run, facts):
                        if (r[5] or 0) > 10 or r[4] is None) or "nowhere") +
             ". The design model is its thinnest margin (above); a third of beta there lowers the hydraulic mode "
             "and its damping, and a spool limited to 2 um, which the controller cannot see (its own u_max is not "
-            "reached), lets z wind up. The velocity noise that costs eq (22) most costs structure 2 a fifth of "
-            "the velocity term's gain.", ""]
+            "reached), lets z wind up. Velocity noise, eq (22)'s weak point, reaches structure 2's valve through "
+            "lambda_v = a fifth of eq (22)'s velocity term.", ""]
 
 
 def section(run, figures, facts):

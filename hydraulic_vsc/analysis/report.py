@@ -1,7 +1,7 @@
 """hydraulic-vsc report: rerun the paper's experiments and write docs/REPRODUCTION.md with its figures.
 
 Every number in the report comes from a run made here, through the shipped scenarios (ideal-*, fig*-printed,
-fig*-rate, design-*, rig-*, remedy-*, faults/*); the runs' files stay under BUILD/report/ for inspection.
+fig*-rate, design-*, rig-*, remedy-*, faults/*, robustness-rig); the runs' files stay under BUILD/report/ for inspection.
 """
 import math
 import platform

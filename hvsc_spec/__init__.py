@@ -11,7 +11,8 @@ PSI = 6894.757293168  # Pa per psi
 # The units the project's FMUs use, as exponents of SI base units (an FMI BaseUnit).
 BASE_UNITS = {"N": dict(kg=1, m=1, s=-2), "Pa": dict(kg=1, m=-1, s=-2), "m": dict(m=1), "m/s": dict(m=1, s=-1),
               "s": dict(s=1), "kg": dict(kg=1), "m2": dict(m=2), "m3": dict(m=3), "kg/m3": dict(kg=1, m=-3),
-              "N/m": dict(kg=1, s=-2), "N.s/m": dict(kg=1, s=-1)}
+              "N/m": dict(kg=1, s=-2), "N.s/m": dict(kg=1, s=-1),
+              "1/s": dict(s=-1)}
 
 
 def param(default, unit, description, min=None, max=None, positive=False):

@@ -8,13 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from .. import api, sweep
-from ..controller import hydraulic_stiffness, rate_scale
-from ..plant import PlantParameters
+from ..controller import ControllerParameters, ForceController, hydraulic_stiffness, rate_scale
+from ..plant import HydraulicActuator, PlantParameters
 from . import delay_model, metrics, plots, targets
 from .report_faults import FAULTS
 from .reporting import SHORT, controller_of, fmt, table
 
-DESIGN, CASES, MARGINS, MONTE_CARLO = "rig-targets", "rig-targets-cases", "rig-targets-margins", "robustness-rig"
+DESIGN, CASES, RANGE, MARGINS = "rig-targets", "rig-targets-cases", "rig-targets-range", "rig-targets-margins"
+MONTE_CARLO = "robustness-rig"
 MC_SAMPLES, MC_SEED = 150, 0      # per structure: about 3 minutes more for the report on 2 cores
 NOMINAL = PlantParameters()
 GAINS = ("K_sigma", "phi", "K_s", "lambda_v", "T_f")
@@ -139,6 +140,37 @@ def case_section(run, figures, facts):
             "![beyond](figures/beyond.png)", ""]
 
 
+def range_section(run):
+    sc, rows, _ = run(RANGE)
+    ratio = hydraulic_stiffness(controller_of(sc)) / NOMINAL.k_e
+    body = [[case_of(r, sc.coupling).replace("rig, ", ""), *(r.get(m) for m in targets.TARGETS), verdict(r)]
+            for r in rows]
+    return ["### How far one set of gains goes", f"The plant changed further, one constant at a time "
+            f"(`hydraulic-vsc sweep {RANGE}`; rig, gauss-seidel). The force rate is the valve's flow over the "
+            "load's compliance, F' = Q / (V/beta + (A_i^2 + A_o^2)/k_e), and the oil's part V/beta is "
+            f"1/{ratio:.0f} of the load's: beta hardly matters, k_e sets the loop gain. Below about 15 ms of valve "
+            "lag the valve no longer filters the hydraulic mode, yet adds its lag to it.", "",
+            table(["plant", *(SHORT[m] for m in targets.TARGETS), "verdict"], body), ""]
+
+
+def between_samples(controller, stop=3.0, h=0.003, n=30):
+    """(frequency [Hz] of F between the samples, its RMS [N]) over the last second of the design model's step
+    response: the plant advanced in n pieces of each held step, where the master sees only the samples."""
+    plant, law, F = HydraulicActuator(PlantParameters(), valve_dynamics=False), \
+        ForceController(ControllerParameters(**controller)), []
+    for k in range(int(round(stop / h))):
+        o = plant.outputs
+        plant.set_command(law.command(o["F"], 1000.0 if k * h >= 0.5 else 0.0, o["v"], o["p_i"], o["p_o"]).u)
+        law.advance(h)
+        for _ in range(n):
+            plant.advance(h / n)
+            F.append(plant.outputs["F"])
+    last = np.array(F[-int(round(n / h)):])
+    last -= last.mean()
+    spectrum = np.abs(np.fft.rfft(last * np.hanning(len(last))))
+    return float(np.fft.rfftfreq(len(last), h / n)[1 + np.argmax(spectrum[1:])]), float(last.std())
+
+
 def margin_section(run):
     sc, rows, _ = run(MARGINS)
     nominal = controller_of(api.load_scenario(DESIGN))
@@ -151,10 +183,18 @@ def margin_section(run):
             verdict(r).replace("misses ", "") + (f" ({fmt(r.get('chattering_rms_N'))} N)"
                                                  if "chatter" in verdict(r) else "")
     cases = list(next(iter(cells.values())))
+    design = {k.split(".", 1)[1]: v for k, v in api.load_scenario(DESIGN).parameters.items()
+              if k.startswith("controller.")}
+    f, rms = between_samples({**design, "lambda_v": 0.0})
+    alias = abs(f - round(f * 0.003) / 0.003)
     return ["### Margins", f"One gain of `{DESIGN}` changed at a time (`hydraulic-vsc sweep {MARGINS}`): 'ok' meets "
             "all four targets, otherwise the targets missed (with the chatter).", "",
             table(["changed", "to", *cases], [[k, v, *(c.get(case, "") for case in cases)]
-                                               for (k, v), c in cells.items()]), ""]
+                                               for (k, v), c in cells.items()]), "",
+            "The ringing of the design model is faster than the samples show: with lambda_v = 0 the force between "
+            f"the 3 ms samples (the plant advanced in 0.1 ms pieces, `beyond.between_samples`) oscillates at "
+            f"{f:.0f} Hz ({rms:.0f} N RMS), above the hydraulic mode and the 167 Hz Nyquist frequency; the samples "
+            f"show it at {alias:.0f} Hz, its alias, which is what the chatter frequency of a run's metrics reports.", ""]
 
 
 def monte_carlo_section(run, facts):
@@ -221,7 +261,8 @@ def fault_section(run, facts):
 def section(run, figures, facts):
     p = controller_of(api.load_scenario(DESIGN))
     return (["## 9. Beyond the paper: a controller that meets the targets on the rig (issue 11)",
-             *design_text(p, 0.003)] + case_section(run, figures, facts) + margin_section(run) +
+             *design_text(p, 0.003)] + case_section(run, figures, facts) + range_section(run) +
+            margin_section(run) +
             monte_carlo_section(run, facts) + fault_section(run, facts))
 
 

@@ -148,8 +148,9 @@ def range_section(run):
     return ["### How far one set of gains goes", f"The plant changed further, one constant at a time "
             f"(`hydraulic-vsc sweep {RANGE}`; rig, gauss-seidel). The force rate is the valve's flow over the "
             "load's compliance, F' = Q / (V/beta + (A_i^2 + A_o^2)/k_e), and the oil's part V/beta is "
-            f"1/{ratio:.0f} of the load's: beta hardly matters, k_e sets the loop gain. Below about 15 ms of valve "
-            "lag the valve no longer filters the hydraulic mode, yet adds its lag to it.", "",
+            f"1/{ratio:.0f} of the load's: beta hardly matters, k_e sets the loop gain. A short valve lag (5 ms) "
+            "fails where none (the design model) and 15 ms pass, presumably because such a valve adds lag near the "
+            "hydraulic mode without filtering it.", "",
             table(["plant", *(SHORT[m] for m in targets.TARGETS), "verdict"], body), ""]
 
 

@@ -45,7 +45,7 @@ class IntegralSlidingMode:
         self.r_f = None          # the low-passed rate demand [N/s] at the last sample
         self.F_d = None          # the reference at the last sample [N]
         self.h = 0.0             # the step since the last sample [s]
-        self.last = None         # (sigma, s, r_f, saturated) of the last command
+        self.last = None         # (sigma, s, r_f, F_d, saturated) of the last command, for advance()
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
         p = self.p

@@ -222,41 +222,57 @@ def monte_carlo_section(run, facts):
             table(["controller", "meet all four", *(f"worst {SHORT[m]}" for m in targets.TARGETS)], lines), ""]
 
 
-def fault_section(run, facts):
-    design = api.load_scenario(DESIGN)
-    point = {k: v for k, v in design.parameters.items() if k.startswith("controller.")}
-    body = []
+def fault_run(run, name, sc, onset, point, rig):
+    """(metrics row, [fault peak, recovery] or None) of structure 2 in the fault scenario `sc`, on the design
+    model as section 8 has it or on the rig."""
+    model = "rig" if rig else "design"
+    rows, path = sweep.run(dataclasses.replace(sc, sweep=[{**point, "plant.valve_dynamics": rig}]), workers=1,
+                           build_dir=run.build_dir, out_dir=Path(run.build_dir) / "report" / "beyond-faults" / model
+                           / name)
+    return rows[0], after(path.parent / rows[0]["file"], onset)
+
+
+def after(file, onset):
+    if onset is None:
+        return None
+    res = api.read_csv(file)
+    f = metrics.after_fault(res.time, res["plant.F"], res["controller.F_d"], onset)
+    return [f["fault_peak_N"], f["recovery_time_s"]]
+
+
+def fault_section(run):
+    point = {k: v for k, v in api.load_scenario(DESIGN).parameters.items() if k.startswith("controller.")}
+    design, rig = [], []
     for name in FAULTS:
-        sc = api.load_scenario(f"faults/{name}")
+        sc, eq22, path = run(f"faults/{name}")
         onset = min((e["time"] for e in sc.events), default=None)
-        rows, path = sweep.run(dataclasses.replace(sc, sweep=[point]), workers=1, build_dir=run.build_dir,
-                               out_dir=Path(run.build_dir) / "report" / "beyond-faults" / name)
-        r, (_, eq22, _) = rows[0], run(f"faults/{name}")
         constant = next(e for e in eq22 if e.get("controller.reaching_law") == 1)
-        after = [None, None, None, None]
-        if onset is not None:
-            for i, (row, file) in enumerate(((r, path.parent / r["file"]),
-                                             (constant, run.done[f"faults/{name}"][2].parent / constant["file"]))):
-                res = api.read_csv(file)
-                f = metrics.after_fault(res.time, res["plant.F"], res["controller.F_d"], onset)
-                after[2 * i:2 * i + 2] = f["fault_peak_N"], f["recovery_time_s"]
-        body.append([name, r.get("reaching_time_s"), r.get("overshoot_pct"), *(x if onset else "-" for x in after[:2]),
-                     r.get("steady_state_error_N"), r.get("chattering_rms_N"),
-                     *(x if onset else "-" for x in after[2:]), constant.get("steady_state_error_N")])
-    facts["beyond_faults"] = body
-    return ["### Faults of the rig", "The faults of section 8 (design model, RigSensor between plant and "
-            f"controller, F_d step at 0.5 s, fault at 2.5 s) with structure 2 and `{DESIGN}`'s gains; beside it the "
-            "constant law of eq (22) from section 8. 'recovery': back within 5 % of the step for good (0: never "
-            "left; 'never': still outside at 5 s). The force and velocity noise go through RigSensor.", "",
-            table(["fault", "T_r [s]", "overshoot [%]", "peak [N]", "recovery [s]", "e_ss [N]", "chatter [N]",
-                   "eq (22) peak [N]", "eq (22) recovery [s]", "eq (22) e_ss [N]"], body), "",
-            "Where structure 2 ends more than 10 N off (e_ss) or outside 5 % of the step: " +
-            (", ".join(f"{r[0]} (e_ss {fmt(r[5])} N, chatter {fmt(r[6])} N)" for r in body
-                       if (r[5] or 0) > 10 or r[4] is None) or "nowhere") +
-            ". The design model is its thinnest margin (above); a third of beta there lowers the hydraulic mode "
-            "and its damping, and a spool limited to 2 um, which the controller cannot see (its own u_max is not "
-            "reached), lets z wind up. Velocity noise, eq (22)'s weak point, reaches structure 2's valve through "
-            "lambda_v = a fifth of eq (22)'s velocity term.", ""]
+        for rows, on_rig in ((design, False), (rig, True)):
+            r, fault = fault_run(run, name, sc, onset, point, on_rig)
+            rows.append([name, r.get("reaching_time_s"), r.get("overshoot_pct"), *(fault or ["-", "-"]),
+                         r.get("steady_state_error_N"), r.get("chattering_rms_N")])
+        design[-1] += [*(after(path.parent / constant["file"], onset) or ["-", "-"]),
+                       constant.get("steady_state_error_N")]
+    head = ["fault", "T_r [s]", "overshoot [%]", "peak [N]", "recovery [s]", "e_ss [N]", "chatter [N]"]
+    plain = metrics.of_results(api.run("faults/valve-saturation", build_dir=run.build_dir,
+                                       set={**point, "plant.valve_dynamics": True, "controller.K_s": 0.0}))
+
+    def off(rows):
+        return ", ".join(f"{r[0]} (e_ss {fmt(r[5])} N, chatter {fmt(r[6])} N)" for r in rows
+                         if (r[5] or 0) > 10 or r[4] is None) or "nowhere"
+    return ["### Faults of the rig", "The faults of section 8 (RigSensor between plant and controller, F_d step "
+            f"at 0.5 s, fault at 2.5 s) with structure 2 and `{DESIGN}`'s gains, first on the design model as in "
+            "section 8, beside the constant law of eq (22) from there, then on the rig (valve lag 35 ms), where "
+            "eq (22) does not control at all. 'recovery': back within 5 % of the step for good (0: never left; "
+            "'never': still outside at 5 s). The force and velocity noise go through RigSensor.", "",
+            "**Design model**", "", table([*head, "eq (22) peak [N]", "eq (22) recovery [s]", "eq (22) e_ss [N]"],
+                                          design), "", "**Rig**", "", table(head, rig), "",
+            f"Where structure 2 ends more than 10 N off (e_ss) or outside 5 % of the step: on the design model "
+            f"{off(design)}; on the rig {off(rig)}. A spool limited to 2 um, which the controller cannot see (its "
+            "own u_max is not reached), lets s wind up: the same run on the rig with K_s = 0 overshoots by "
+            f"{fmt(plain['overshoot_pct'])} % (e_ss {fmt(plain['steady_state_error_N'])} N). A load five times "
+            "stiffer is beyond the range above (x2.5). Velocity noise, eq (22)'s weak point, reaches structure 2's valve through lambda_v, a fifth of "
+            "eq (22)'s velocity term.", ""]
 
 
 def section(run, figures, facts):
@@ -264,7 +280,7 @@ def section(run, figures, facts):
     return (["## 9. Beyond the paper: a controller that meets the targets on the rig (issue 11)",
              *design_text(p, 0.003)] + case_section(run, figures, facts) + range_section(run) +
             margin_section(run) +
-            monte_carlo_section(run, facts) + fault_section(run, facts))
+            monte_carlo_section(run, facts) + fault_section(run))
 
 
 def summary_line(facts):

@@ -157,3 +157,19 @@ def test_the_baseline_misses_them_and_its_summary_names_rig_targets():
     assert targets.missed({**values, "reaching_time_s": None})[0] == "reaching_time_s"
     good = {"reaching_time_s": 0.6, "overshoot_pct": 9.99, "steady_state_error_N": 0.0, "chattering_rms_N": 0.5}
     assert targets.summary_lines(good, "rig-targets")[-1] == "targets: all 4 met"
+
+
+def test_the_run_summary_ends_with_the_targets(fmu_dir, tmp_path):
+    """A real `hydraulic-vsc run`: the baseline's summary says what it misses and names rig-targets; rig-targets'
+    says all four are met."""
+    import subprocess
+    import sys
+    lines = {}
+    for name in ("baseline", "rig-targets"):
+        done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", name, "--build-dir", str(fmu_dir),
+                               "--out", str(tmp_path / f"{name}.csv")], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        lines[name] = done.stdout.strip().splitlines()
+    assert lines["baseline"][-2].startswith("targets: reaching_time_s 3.0") and "MISSED" in lines["baseline"][-2]
+    assert "hydraulic-vsc run rig-targets" in lines["baseline"][-1]
+    assert "MISSED" not in lines["rig-targets"][-2] and lines["rig-targets"][-1] == "targets: all 4 met"

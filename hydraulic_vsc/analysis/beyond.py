@@ -128,8 +128,9 @@ def case_section(run, figures, facts):
         name, case = structure_of(p), case_of(r, sc.coupling)
         body.append([case, name, *(r.get(m) for m in targets.TARGETS), verdict(r)])
         met.setdefault(name, []).append((case, verdict(r) == "meets all"))
-    runs = [(f"{structure_of(controller_of(sc, r))}", run.results(CASES, r)) for r in rows
-            if case_of(r, sc.coupling) == "rig"]
+    def label(p):
+        return f"eq (22), K_sigma = {fmt(p.K_sigma)} N/s" if p.structure == 1 else f"structure 2 ({DESIGN})"
+    runs = [(label(controller_of(sc, r)), run.results(CASES, r)) for r in rows if case_of(r, sc.coupling) == "rig"]
     plots.responses(runs, figures / "beyond.png", "The paper's step test on the rig: eq (22) and structure 2")
     facts["beyond"] = {name: cases for name, cases in met.items()}
     return ["### The cases of the issue", "The paper's step test (F_d 0 -> 1000 N at 5 s, 3 ms, 10 s), the "

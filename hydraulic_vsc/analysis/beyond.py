@@ -88,9 +88,9 @@ def design_text(p, h):
         f"g = 1 + (1 - lambda_v) k_h/k_e = {g:.4g} with the controller's nominal k_e, and F' = r behind a lag "
         f"T = lambda_v (k_h/k_e) d / g = {T2 * 1e3:.3g} ms instead of {fmt(T22)} s: the same argument, "
         f"{T22 / T2:.0f} times less lag. The plant is now a velocity source whose gain depends on the real k_e "
-        "(x2 stiffer: half the gain), which the next point corrects.",
+        "(x2 stiffer: twice the gain), which the next point corrects.",
         "- **An integral sliding mode**: s = sigma + z, z integrating gamma(sigma) (the constant law with a boundary "
-        f"layer, K_sigma = {fmt(p.K_sigma)} N/s, phi = {fmt(p.phi)} N), so s = 0 is the ideal motion "
+        f"layer, K_sigma = {p.K_sigma:g} N/s, phi = {p.phi:g} N), so s = 0 is the ideal motion "
         "sigma' = -gamma(sigma) itself: there is no reaching phase, s starts at 0 and z moves with every change of "
         f"F_d. The demand r = -gamma(sigma) - K_s s (K_s = {fmt(p.K_s)} 1/s) makes s' = -K_s s + (what the "
         "plant's gain errors add), so a wrong k_e or beta is corrected within about 1/K_s "
@@ -112,7 +112,7 @@ def design_text(p, h):
         "",
         "The linear loop within the layer on the rig (`beyond.loop`: the plant above with the load's mass and "
         "damper, Z = k_e + d s + m_a s^2 in place of k_e, the valve lag and h/2 of the held command) predicts the "
-        "margins the runs show: " + "; ".join(f"{name}: crossover {wc:.3g} rad/s, phase margin {pm:.0f} deg"
+        "margins the runs show: " + "; ".join(f"{name}: crossover {wc:.3g} rad/s, phase margin {round(pm):d} deg"
                                               for name, wc, pm in margins) +
         ". A stiffer load doubles the loop gain, so k_e x2 is where a lag costs most. On the design model the "
         "model's last gain crossing is the hydraulic resonance, above the 167 Hz Nyquist frequency of the 3 ms "
@@ -264,7 +264,7 @@ def fault_section(run):
     return ["### Faults of the rig", "The faults of section 8 (RigSensor between plant and controller, F_d step "
             f"at 0.5 s, fault at 2.5 s) with structure 2 and `{DESIGN}`'s gains, first on the design model as in "
             "section 8, beside the constant law of eq (22) from there, then on the rig (valve lag 35 ms), where "
-            "eq (22) does not control at all. 'recovery': back within 5 % of the step for good (0: never left; "
+            "eq (22) misses the targets even without a fault (the cases above). 'recovery': back within 5 % of the step for good (0: never left; "
             "'never': still outside at 5 s). The force and velocity noise go through RigSensor.", "",
             "**Design model**", "", table([*head, "eq (22) peak [N]", "eq (22) recovery [s]", "eq (22) e_ss [N]"],
                                           design), "", "**Rig**", "", table(head, rig), "",
@@ -272,7 +272,9 @@ def fault_section(run):
             f"{off(design)}; on the rig {off(rig)}. A spool limited to 2 um, which the controller cannot see (its "
             "own u_max is not reached), lets s wind up: the same run on the rig with K_s = 0 overshoots by "
             f"{fmt(plain['overshoot_pct'])} % (e_ss {fmt(plain['steady_state_error_N'])} N). A load five times "
-            "stiffer is beyond the range above (x2.5). Velocity noise, eq (22)'s weak point, reaches structure 2's valve through lambda_v, a fifth of "
+            "stiffer is beyond the range above (x2.5). A third of beta passes on the rig but not on the design "
+            "model, presumably through the hydraulic mode, which the valve lag filters on the rig: its frequency "
+            "falls by sqrt(3) and the damping that lambda_v gives it by 3. Velocity noise, eq (22)'s weak point, reaches structure 2's valve through lambda_v, a fifth of "
             "eq (22)'s velocity term.", ""]
 
 

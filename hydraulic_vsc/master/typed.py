@@ -17,6 +17,12 @@ NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")   # the families that ar
 FMI3_AS_FMI2 = {"Float64": "Real", "Int32": "Integer"}
 _FMI3_CALLS = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int64"}
 _FMI2_CALLS = {"Enumeration": "Integer"}
+# the values a whole-number type holds (ctypes wraps anything outside silently); FMI 2.0's Integer and FMI 3.0's
+# Int32 are "Integer" here; an Enumeration carries its declared items, which the FMU's own type holds
+RANGES = {"Integer": (-2**31, 2**31 - 1), "Enumeration": (-2**31, 2**31 - 1),
+          **{f"Int{bits}": (-2**(bits - 1), 2**(bits - 1) - 1) for bits in (8, 16, 32, 64)},
+          **{f"UInt{bits}": (0, 2**bits - 1) for bits in (8, 16, 32, 64)}}
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 def family(var):
@@ -42,6 +48,16 @@ def ctype(kind, fmi3):
 def _enumeration_items(var):
     items = getattr(var.declaredType, "items", None) or []
     return {item.name: int(item.value) for item in items}
+
+
+def _out_of_range(value, var):
+    """'Int8 (-128 to 127)' if `value` does not fit the variable's type, else None."""
+    if var.type == "Float32":
+        return f"Float32 (magnitude up to {FLOAT32_MAX:.8g})" if abs(value) > FLOAT32_MAX else None
+    if var.type == "Enumeration" and _enumeration_items(var):
+        return None   # its items are checked instead
+    lo, hi = RANGES.get(var.type, (-math.inf, math.inf))
+    return f"{var.type} ({lo} to {hi})" if not lo <= value <= hi else None
 
 
 def parse_value(text_or_value, var):
@@ -80,6 +96,9 @@ def parse_value(text_or_value, var):
                              f"(got {v!r})")
         if value is None:
             raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})")
+        wrong = _out_of_range(value, var)
+        if wrong:
+            raise ValueError(f"{name} is {wrong}: give a whole number in that range (got {v!r})")
     elif kind == "Real":
         try:
             if isinstance(v, bool):
@@ -89,6 +108,8 @@ def parse_value(text_or_value, var):
             raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite (got {v!r})")
+        if _out_of_range(value, var):
+            raise ValueError(f"{name} is {_out_of_range(value, var)}: give a number in that range (got {v!r})")
     else:
         raise ValueError(f"{name} has type {var.type}{' (an array)' if kind == 'Array' else ''}, which this "
                          f"master does not set")
@@ -100,8 +121,8 @@ def parse_value(text_or_value, var):
 
 
 def check_number(value, var):
-    """A signal's value for the numeric input `var`: whole for Integer, one of the items for Enumeration,
-    0 or 1 for Boolean; ValueError otherwise."""
+    """A signal's value for the numeric input `var`: whole and within its type's range for Integer (and
+    FMI 3.0's Int8..UInt64), one of the items for Enumeration, 0 or 1 for Boolean; ValueError otherwise."""
     kind = family(var)
     if kind == "Boolean" and value not in (0, 1):
         raise ValueError(f"is Boolean: its signal's values must be 0 or 1 (got {value!r})")
@@ -111,6 +132,9 @@ def check_number(value, var):
     if items and int(value) not in items.values():
         raise ValueError(f"is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())}: its "
                          f"signal's values must be among them (got {value!r})")
+    wrong = _out_of_range(value, var) if kind in ("Integer", "Enumeration") else None
+    if wrong:
+        raise ValueError(f"is {wrong}: its signal's values must be in that range (got {value!r})")
 
 
 def _groups(variables, fmi3):

@@ -123,6 +123,20 @@ class _Exchanges:
         raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: a relative "
                          f"change of {change:.3g} after {passes} passes (tolerance {tolerance:g})")
 
+    def apply_events(self, events, t, ports):
+        """Set the parameters of the events due at t, then read the changed FMUs' outputs: a tunable
+        parameter may change an output at once, and an FMU not visited again (no feedthrough) or a loop's
+        member whose inputs did not move would otherwise show and pass on the values from before."""
+        changed = {}
+        while events and events[0][0] <= t + 1e-9 * self.h:
+            for name, value in events.pop(0)[1].items():
+                inst, var = name.split(".", 1)
+                self.system.fmus[inst].set([var], [value], time=t)
+                changed[inst] = ports[inst]
+        for p in changed.values():
+            if p.read:
+                self.read(p, t)
+
     def schedule(self, plan, stages):
         """(the visits of an exchange: ports and _Loops, the ports to read after doStep)."""
         by_instance = dict(zip(self.order, plan))
@@ -150,15 +164,14 @@ class _Exchanges:
         if sink is not None:
             sink.start(["time", *self.columns])
         events = list(system.events)
+        ports = dict(zip(self.order, plan))
         for k in range(n + 1):
             t = t0 + k * h
             if _STOP.is_set():
                 _STOP.clear()   # consumed: this run stops, a later one in the process runs
                 raise KeyboardInterrupt
-            while events and events[0][0] <= t + 1e-9 * h:
-                for name, value in events.pop(0)[1].items():
-                    inst, var = name.split(".", 1)
-                    system.fmus[inst].set([var], [value], time=t)
+            if events and events[0][0] <= t + 1e-9 * h:
+                self.apply_events(events, t, ports)
             if real_time:
                 late = time.perf_counter() - (started + k * h)
                 if late < 0:

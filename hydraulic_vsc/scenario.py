@@ -36,7 +36,7 @@ class Scenario:
     events: list = field(default_factory=list)   # [{"time": s, "set": {"instance.name": value}}]: faults
     feedthrough: dict = field(default_factory=dict)   # {instance: false | "none" | true | "all"}, see CoSimulation
     tolerance: float = None   # the FMUs' setupExperiment tolerance (None: each one's DefaultExperiment's)
-    loop_tolerance: float = 1e-10   # algebraic loops: relative change at which the iteration stops
+    loop_tolerance: float = 1e-10   # algebraic loops: the relative error estimate at which the iteration stops
     loop_passes: int = 100          # and the passes after which it fails
     inputs: dict = field(default_factory=dict)   # {instance: CSV table of its inputs and tunable parameters}
     description: str = ""

@@ -52,22 +52,25 @@ def pair(fmu, a, b, c):
                         parameters={"one.a": a, "one.b": b, "two.a": c, "two.b": 0.0})
 
 
-@pytest.mark.parametrize("a,c", [(0.5, 0.8), (-0.7, 0.9), (0.3, -2.0)])
+@pytest.mark.parametrize("a,c", [(0.5, 0.8), (-0.7, 0.9), (0.3, -2.0), (0.999, 1.0), (-0.99, 1.0), (2.0, 0.8)])
 def test_a_loop_of_two_feedthrough_fmus_takes_its_closed_form_solution(feedthrough, a, c):
+    """|a c| near 1 is where a stop on the last pass's change alone is 1 / (1 - |a c|) times less accurate
+    than the tolerance; |a c| > 1 is where plain iteration diverges: the Aitken step solves both."""
     b = 2.0
     res = pair(feedthrough, a, b, c).run(0.1, 1.0)
     y1 = b / (1 - a * c)
-    assert np.abs(res["one.y"] - y1).max() <= 1e-9 * abs(y1)   # the loop's tolerance is 1e-10 relative
-    assert np.abs(res["two.y"] - c * y1).max() <= 1e-9 * abs(y1)
+    assert np.abs(res["one.y"] - y1).max() <= 1e-10 * abs(y1)   # the loop's tolerance, 1e-10 relative
+    assert np.abs(res["two.y"] - c * y1).max() <= 1e-10 * abs(y1)
     (loop, passes), = res.loops
     assert loop == "one, two (one.y -> two.u, two.y -> one.u)"
-    # fixed-point iteration contracts by |a c| per pass: about log(1e-10) / log|a c| passes at t = 0
-    assert 0.5 * np.log(1e-10) / np.log(abs(a * c)) < passes <= 100
+    # plain iteration would take log(1e-10) / log|a c| passes (23000 for 0.999): the extrapolation, exact for a
+    # linear loop once its first iterate lies in the loop's range, makes it two rounds of two passes and one more
+    assert passes <= 5
 
 
 def test_a_loop_that_does_not_converge_fails_naming_loop_and_time(feedthrough, tmp_path):
     with pytest.raises(RunFailed) as e:
-        pair(feedthrough, 2.0, 1.0, 0.8).run(0.1, 1.0)
+        pair(feedthrough, 1.0, 1.0, 1.0).run(0.1, 1.0)   # y1 = u1 + 1, u1 = y1: no solution
     assert str(e.value).startswith("algebraic loop one, two (one.y -> two.u, two.y -> one.u) did not converge "
                                    "at t = 0 s: a relative change of")
     assert "after 100 passes" in str(e.value) and len(e.value.results.time) == 0
@@ -75,7 +78,7 @@ def test_a_loop_that_does_not_converge_fails_naming_loop_and_time(feedthrough, t
     sc = tmp_path / "loop.json"
     shutil.copy(feedthrough, tmp_path / "Feedthrough.fmu")
     sc.write_text('{"fmus": {"one": "Feedthrough.fmu", "two": "Feedthrough.fmu"}, "connections": '
-                  '[["one.y", "two.u"], ["two.y", "one.u"]], "parameters": {"one.a": 2, "one.b": 1, "two.a": 0.8}, '
+                  '[["one.y", "two.u"], ["two.y", "one.u"]], "parameters": {"one.a": 1, "one.b": 1, "two.a": 1}, '
                   '"step": 0.1, "stop_time": 1, "loop_passes": 7}')
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(sc), "--out", str(tmp_path / "r.csv")],
                           capture_output=True, text=True, cwd=tmp_path)

@@ -278,8 +278,9 @@ class CoSimulation:
         every stepping.FLUSH_EVERY exchanges and at the end (see hydraulic_vsc.files.StreamingCSV).
         tolerance: the relative tolerance given to every FMU's setupExperiment (None: each FMU's
         DefaultExperiment tolerance, or none). loop_tolerance, loop_passes: an algebraic loop is solved
-        when no value on its connections changes by more than loop_tolerance (relative to the value, or
-        to its nominal value if larger) from one pass to the next, and fails after loop_passes passes.
+        when the estimated error of the values on its connections is within loop_tolerance (relative to
+        the value, or to its nominal value if larger; stepping._Exchanges.solve), and fails after
+        loop_passes passes.
         """
         if coupling not in COUPLINGS:
             raise CosimError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")

@@ -15,6 +15,9 @@ from .results import _STOP, Interrupted, Results, RunFailed
 from .typed import NUMERIC, family
 
 FLUSH_EVERY = 500   # exchanges between writes to a sink
+# a loop's pass that changes its values by no more than this (relative) is at its solution as far as float64
+# arithmetic resolves it: the ratio of two such changes is rounding noise, not the loop's contraction
+ROUNDING = 1e-14
 
 
 class _Port(NamedTuple):
@@ -34,6 +37,7 @@ class _Loop(NamedTuple):
     ports: list
     watched: list       # column indices of the loop's connection sources
     scales: list        # for each: its nominal value (1 if none is declared), the floor of the relative test
+    extrapolate: bool   # all of them Real: Aitken steps between passes (master.stepping._aitken)
 
 
 def recorded(fmu, causality):
@@ -101,25 +105,56 @@ class _Exchanges:
             bad = next(c for c in self.columns[p.outputs] if not math.isfinite(values[self.index[c]]))
             raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
 
-    def solve(self, loop, t, tolerance, passes):
-        """Visit the loop's members until no value on its connections changes by more than `tolerance`
-        (relative, or of the nominal value) from one pass to the next; the number of passes it took."""
+    def visit(self, loop, t, every=False):
+        """One pass over the loop's members: each takes its inputs from the current values and is read again.
+        A member whose inputs are those it has is skipped (at one time point its outputs, as read, cannot
+        change), unless `every`: after an extrapolation the values it would keep are not its outputs."""
         values = self.values
+        for p in loop.ports:
+            new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
+            if not every and new == [values[i] for i in p.inputs]:
+                continue
+            p.write(new)
+            for i, v in zip(p.inputs, new):
+                values[i] = v
+            if p.read:
+                self.read(p, t)
+
+    def solve(self, loop, t, tolerance, passes):
+        """Iterate the loop until the estimated error of the values on its connections is within `tolerance`
+        (relative to each value, or to its nominal value if larger); the number of passes it took.
+
+        With c the largest relative change of a pass and q the ratio of two successive passes' changes
+        (the loop's contraction), the error left is about c q / |1 - q| (exact for a linear loop of one
+        eigenvalue q > 0, an upper bound for q < 0); a pass that changes nothing beyond rounding
+        (ROUNDING) is done. Every second pass
+        of plain iteration is followed by a vector Aitken step (Irons and Tuck) on a loop of Real
+        connections: exact for a linear loop, it also finds the solution of one whose plain iteration would
+        diverge (|q| > 1), and makes |q| near 1 cost a few passes instead of thousands."""
+        values, watched, scales = self.values, loop.watched, loop.scales
+        origin = [values[i] for i in watched]   # where the two passes before an extrapolation start
+        trail, last, q, every = [origin], None, None, False
         for done in range(1, passes + 1):
-            before = [values[i] for i in loop.watched]
-            for p in loop.ports:
-                new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
-                if new == [values[i] for i in p.inputs]:
-                    continue   # the inputs it has: at one time point its outputs, as read, cannot change
-                p.write(new)
-                for i, v in zip(p.inputs, new):
-                    values[i] = v
-                if p.read:
-                    self.read(p, t)
-            change = max((abs(values[i] - b) / max(abs(values[i]), abs(b), s)
-                          for i, b, s in zip(loop.watched, before, loop.scales)), default=0.0)
-            if change <= tolerance:
+            before = trail[-1]
+            self.visit(loop, t, every)
+            now = [values[i] for i in watched]
+            change = max((abs(a - b) / max(abs(a), abs(b), s) for a, b, s in zip(now, before, scales)), default=0.0)
+            if last is not None and last > 0:   # two passes of plain iteration in a row
+                q = change / last
+            if change <= min(tolerance, ROUNDING) or (q is not None and q != 1.0
+                                                       and change * q / abs(1.0 - q) <= tolerance):
                 return done
+            trail.append(now)
+            last, every = change, False
+            if len(trail) == 3 and loop.extrapolate:
+                guess = _aitken(trail, scales)
+                if guess is not None:
+                    for i, v in zip(watched, guess):
+                        values[i] = v
+                    trail, last, every = [guess], None, True
+                    continue
+            if len(trail) == 3:
+                trail = trail[1:]
         raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: a relative "
                          f"change of {change:.3g} after {passes} passes (tolerance {tolerance:g})")
 
@@ -260,4 +295,22 @@ def _loop(stage, ports, index, system):
     for i in watched:
         nominal = getattr(system.variable(list(index)[i]), "nominal", None)
         scales.append(abs(float(nominal)) if nominal not in (None, "") and float(nominal) != 0 else 1.0)
-    return _Loop(stage.describe(), ports, watched, scales)
+    columns = list(index)
+    real = all(family(system.variable(columns[i])) == "Real" for i in watched)
+    return _Loop(stage.describe(), ports, watched, scales, real)
+
+
+def _aitken(trail, scales):
+    """The vector Aitken (Irons-Tuck) extrapolation of x0, x1 = G(x0), x2 = G(x1): x2 - theta (x2 - x1), theta
+    = <d2, d2 - d1> / |d2 - d1|^2, each value weighted by 1 / max(|x2|, its scale); None where it is not
+    defined (d2 = d1: no contraction to extrapolate) or not finite."""
+    x0, x1, x2 = trail
+    w = [1.0 / max(abs(c), s) for c, s in zip(x2, scales)]
+    d2 = [(c - b) * wi for b, c, wi in zip(x1, x2, w)]
+    dd = [(c - 2 * b + a) * wi for a, b, c, wi in zip(x0, x1, x2, w)]
+    norm = sum(v * v for v in dd)
+    if not norm > 0:
+        return None
+    theta = sum(a * b for a, b in zip(d2, dd)) / norm
+    guess = [c - theta * (c - b) for b, c in zip(x1, x2)]
+    return guess if math.isfinite(theta) and all(map(math.isfinite, guess)) else None

@@ -17,7 +17,7 @@ from .files import StreamingCSV
 from .master import FMU, CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
-__all__ = ["load_scenario", "fmu_scenario", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed",
+__all__ = ["load_scenario", "fmu_scenario", "fmpy_step", "run", "resolve_fmus", "export_ssp", "write_csv", "read_csv", "CosimError", "RunFailed",
            "Results", "Scenario"]
 
 
@@ -43,18 +43,37 @@ def resolve_fmus(scenario, swap=None, build_dir="build"):
 
 def fmu_scenario(path, inputs=None):
     """A scenario of one FMU, run as fmpy's simulate_fmu runs it: the instance named after the file (MODEL
-    for MODEL.fmu), the start, stop time and step of its DefaultExperiment (0, 1 s and a 500th of the span
-    where it gives none); inputs: a CSV table of its inputs and tunable parameters (master.inputs)."""
+    for MODEL.fmu), the start and stop time of its DefaultExperiment (0 and 1 s where it gives none) and
+    simulate_fmu's default communication step (fmpy_step); inputs: a CSV table of its inputs and tunable
+    parameters (master.inputs)."""
     instance = Path(path).stem.replace(".", "_") or "fmu"
-    experiment = FMU(path, instance).md.defaultExperiment
+    md = FMU(path, instance).md
+    experiment = md.defaultExperiment
     given = {key: float(getattr(experiment, key)) for key in ("startTime", "stopTime", "stepSize")
              if experiment is not None and getattr(experiment, key) not in (None, "")}
     start = given.get("startTime", 0.0)
     stop = given.get("stopTime", start + 1.0)
     return Scenario(fmus={instance: str(Path(path).resolve())}, start_time=start, stop_time=stop,
-                    step=given.get("stepSize", (stop - start) / 500), folder=Path.cwd(),
+                    step=fmpy_step(md, start, stop), folder=Path.cwd(),
                     inputs={instance: str(Path(inputs).resolve())} if inputs else {},
                     description=f"{Path(path).name} alone")
+
+
+def fmpy_step(md, start, stop):
+    """The output interval fmpy's simulate_fmu takes for a co-simulation FMU when none is given, which is
+    its communication step: FMI 3.0's fixedInternalStepSize, else the DefaultExperiment's stepSize, doubled
+    until the span has at most 1000 of them; without either, fmpy's auto_interval of the span (500 to 1000
+    steps of a round length)."""
+    fixed = getattr(md.coSimulation, "fixedInternalStepSize", None)
+    experiment = md.defaultExperiment
+    step = fixed if fixed else experiment.stepSize if experiment is not None and experiment.stepSize else None
+    if step is None:
+        from fmpy.util import auto_interval
+        return float(auto_interval(stop - start))
+    step = float(step)
+    while (stop - start) / step > 1000:
+        step *= 2
+    return step
 
 
 def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=None, build_dir="build",

@@ -204,3 +204,36 @@ def test_an_ssp_archive_carries_typed_connections_and_a_string(c_fmus, tmp_path)
     assert sorted(map(tuple, back.connections)) == [("a.count", "b.n"), ("a.level", "b.mode"), ("a.on", "b.flag")]
     mine, theirs = api.run(tmp_path / "s.json"), api.run(back)
     assert all(np.array_equal(mine[c], theirs[c]) for c in mine.columns)
+
+
+def with_experiment(fmu, out, experiment):
+    """A copy of the FMU with another DefaultExperiment element."""
+    import re
+    import zipfile
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(r"<DefaultExperiment[^>]*/>", experiment, data.decode()).encode()
+            dst.writestr(item, data)
+    return out
+
+
+@pytest.mark.parametrize("experiment,step,rows", [
+    ('<DefaultExperiment startTime="0" stopTime="2" stepSize="5e-4"/>', 2e-3, 1001),   # doubled twice
+    ('<DefaultExperiment startTime="0" stopTime="3"/>', 5e-3, 601),                   # fmpy's auto_interval
+    ('<DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>', 0.1, 11),
+])
+def test_run_fmu_takes_fmpys_default_step(c_fmus, tmp_path, experiment, step, rows):
+    """Without a step, `run --fmu` samples where fmpy.simulate_fmu without an output_interval does: same
+    times, same outputs (a table without jumps, which fmpy would step to)."""
+    fmu = with_experiment(c_fmus["Typed"], tmp_path / "Typed.fmu", experiment)
+    table = tmp_path / "Typed_in.csv"
+    table.write_text("time,r,n\n0,0,1\n3,2,1\n")
+    ours = api.run(api.fmu_scenario(fmu, table))
+    theirs = simulate_fmu(str(fmu), input=np.genfromtxt(table, delimiter=",", names=True), output=OUTPUTS)
+    assert api.fmu_scenario(fmu).step == step and len(ours.time) == len(theirs) == rows
+    assert np.allclose(ours.time, theirs["time"], rtol=0, atol=1e-12)
+    for name in OUTPUTS:
+        assert_close(ours[f"Typed.{name}"], theirs[name].astype(float), name)
+    assert ours["Typed.count"][-1] == rows - 1   # count += n = 1 at every step

@@ -76,12 +76,23 @@ def read_table(path):
     try:
         with open(path, newline="") as f:
             rows = [row for row in csv.reader(f) if row and not row[0].lstrip().startswith("#")]
-        header = [h.strip().strip('"') for h in rows[0]]
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"cannot read table {path}: {getattr(e, 'strerror', None) or e}") from None
+    if not rows:
+        raise ValueError(f"table {path} is empty: it needs a header row (time, then a name per column) and rows")
+    header = [h.strip().strip('"') for h in rows[0]]
+    if header[0] != "time" or len(header) < 2:
+        raise ValueError(f"table {path}: its header must be time, then a name per column (got {','.join(header)})")
+    if len(rows) < 2:
+        raise ValueError(f"table {path} has a header and no rows")
+    for number, row in enumerate(rows[1:], 1):
+        if len(row) != len(header):
+            raise ValueError(f"table {path}: row {number} after the header has {len(row)} values, the header "
+                             f"{len(header)} names")
+    try:
         data = np.array([[float(x) for x in row] for row in rows[1:]], ndmin=2)
-        if len(header) < 2 or not len(rows[1:]) or data.shape[1] != len(header):
-            raise ValueError("a header of time and at least one column, then rows of as many numbers")
-    except (OSError, ValueError, IndexError) as e:
-        raise ValueError(f"cannot read table {path} as CSV with a header row ({e})") from None
+    except ValueError as e:
+        raise ValueError(f"cannot read table {path}: {e}") from None
     times = data[:, 0]
     if not np.all(np.isfinite(data)) or np.any(np.diff(times) < 0):
         raise ValueError(f"table {path} needs finite values and times that do not decrease")

@@ -136,3 +136,19 @@ def test_an_fmu_whose_member_climbs_out_is_refused(small, tmp_path, member):
     with pytest.raises(CosimError, match="which points outside the archive"):
         CoSimulation({"g": bad}).run(0.01, 0.1)
     assert not (tmp_path / "escaped.txt").exists() and not Path("/tmp/escaped.txt").exists()
+
+
+@pytest.mark.parametrize("text,message", [
+    ("", "table .*t.csv is empty: it needs a header row"),
+    ("# only a comment\n", "table .*t.csv is empty"),
+    ("u,time\n0,1\n1,2\n", r"table .*t.csv: its header must be time, then a name per column \(got u,time\)"),
+    ("time\n0\n", r"its header must be time, then a name per column \(got time\)"),
+    ("time,value\n", "table .*t.csv has a header and no rows"),
+    ("time,value\n0,1\n1\n", "row 2 after the header has 1 values, the header 2 names"),
+    ("time,value\n0,x\n", "cannot read table .*t.csv: could not convert string to float: 'x'"),
+])
+def test_a_bad_table_is_a_one_line_error_naming_the_file(tmp_path, text, message):
+    (tmp_path / "t.csv").write_text(text)
+    with pytest.raises(ValueError, match=message) as e:
+        make_signal({"type": "table", "file": "t.csv"}, "s", tmp_path)
+    assert "\n" not in str(e.value) and str(e.value).startswith("signal s: ")

@@ -160,12 +160,20 @@ def test_a_scenario_takes_an_input_table(c_fmus, tmp_path):
         api.export_ssp(tmp_path / "s.json", tmp_path / "s.ssp")
 
 
-def test_fmi3_types_against_fmpy(tmp_path):
-    """FMI 3.0's Int32, Int64, UInt64, Boolean and Float64 (a pythonfmu3 FMU, tests/fmus/Typed3.py)."""
+@pytest.fixture(scope="module")
+def typed3(tmp_path_factory):
+    """Typed3.fmu, a pythonfmu3 FMU (tests/fmus/Typed3.py)."""
     pytest.importorskip("pythonfmu3")
-    shutil.copy(HERE / "fmus" / "Typed3.py", tmp_path)
-    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(tmp_path / "Typed3.py"), "-d",
-                    str(tmp_path)], check=True, capture_output=True, cwd=tmp_path)
+    out = tmp_path_factory.mktemp("typed3")
+    shutil.copy(HERE / "fmus" / "Typed3.py", out)
+    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(out / "Typed3.py"), "-d",
+                    str(out)], check=True, capture_output=True, cwd=out)
+    return out / "Typed3.fmu"
+
+
+def test_fmi3_types_against_fmpy(typed3, tmp_path):
+    """FMI 3.0's Int32, Int64, UInt64, Boolean and Float64 (a pythonfmu3 FMU, tests/fmus/Typed3.py)."""
+    shutil.copy(typed3, tmp_path)
     table = tmp_path / "Typed3_in.csv"
     table.write_text("time,r,n,flag,inc\n0,0,1,0,1\n0.3,3,1,0,1\n0.3,1,2,1,2\n0.6,1,0,1,3\n1,2,0,0,3\n")
     ours = api.run(api.fmu_scenario(tmp_path / "Typed3.fmu", table), step=0.1, stop_time=1.0,
@@ -177,6 +185,14 @@ def test_fmi3_types_against_fmpy(tmp_path):
     assert ours.unrecorded == ["Typed3.pair"]   # an array: not recorded, not connected
     with pytest.raises(CosimError, match="Array variables are not connected"):
         CoSimulation({"a": tmp_path / "Typed3.fmu", "b": tmp_path / "Typed3.fmu"}, [("a.pair", "b.r")])
+
+
+def test_64_bit_values_beyond_2_53_are_named_as_rounded(typed3):
+    """The results are float64: Int64 count = k (2**53 + 1) keeps 53 bits; Results.rounded names the column."""
+    step = {"a.n": {"type": "constant", "value": 1}}
+    res = CoSimulation({"a": typed3}, signals=step, parameters={"a.inc": 2**53 + 1}).run(0.1, 0.3)
+    assert res["a.count"][1] == float(2**53) and res.rounded == ["a.count"]
+    assert CoSimulation({"a": typed3}, signals=step, parameters={"a.inc": 2**40}).run(0.1, 0.3).rounded == []
 
 
 @pytest.mark.parametrize("isolate", [False, True])

@@ -46,6 +46,7 @@ class Results:
     worst_late_s: float = 0.0                  # real-time runs: the latest of them [s]
     loops: list = field(default_factory=list)  # gauss-seidel: [(loop description, most passes at one exchange)]
     unrecorded: list = field(default_factory=list)   # "instance.variable" of String outputs (not numbers)
+    rounded: list = field(default_factory=list)   # Int64/UInt64 columns with a value beyond 2**53 (float64)
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]

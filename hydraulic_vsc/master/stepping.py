@@ -92,11 +92,15 @@ class _Exchanges:
 
     def results(self, complete, error):
         k, system = self.recorded, self.system
-        return Results(self.times[:k], {c: self.rows[:k, i].copy() for i, c in enumerate(self.columns)},
+        columns = {c: self.rows[:k, i].copy() for i, c in enumerate(self.columns)}
+        return Results(self.times[:k], columns,
                        complete, error, {name: list(fmu.log) for name, fmu in system.fmus.items()},
                        {c: system.unit(c) for c in self.columns},
                        unrecorded=[f"{inst}.{x}" for inst in self.order for x in system.fmus[inst].names("output")
-                                   if f"{inst}.{x}" not in self.index])
+                                   if f"{inst}.{x}" not in self.index],
+                       # rows are float64: a 64-bit whole number beyond 2**53 keeps its first 53 bits only
+                       rounded=[c for c, v in columns.items() if system.variable(c).type in ("Int64", "UInt64")
+                                and len(v) and np.abs(v).max() > 2.0**53])
 
     def read(self, p, t):
         values = self.values

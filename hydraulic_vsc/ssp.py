@@ -74,17 +74,9 @@ def export(scenario, fmus, source, out, parameters=None):
     if scenario.inputs:
         raise CosimError("a scenario with input tables cannot be exported: SSP 1.0 has no input signals "
                          "(export its signals of type constant, step, ramp or sine instead)")
-    parameters = {**scenario.parameters, **(parameters or {})}
+    fmus, parameters, connections = _with_sources(scenario, fmus, source, {**scenario.parameters,
+                                                                           **(parameters or {})})
     names = scenario.names
-    fmus = dict(fmus)
-    connections = list(scenario.connections)
-    for dest, spec in scenario.signals.items():
-        component = source_name(dest)
-        if component in fmus:
-            raise CosimError(f"cannot export the signal into {dest}: an instance is already named {component}")
-        fmus[component] = source
-        parameters.update({f"{component}.{k}": v for k, v in source_parameters(spec, dest).items()})
-        connections.append([f"{component}.y", dest])
     loaded = {inst: FMU(path, inst, names=names.get(inst)) for inst, path in fmus.items()}
     own = {inst: {system: var.name for system, var in fmu.variables.items()} for inst, fmu in loaded.items()}
 
@@ -92,42 +84,15 @@ def export(scenario, fmus, source, out, parameters=None):
                                                              "generationTool": "hydraulic-vsc"})
     system = ET.SubElement(root, _q("ssd:System"), {"name": "system", "description": scenario.description})
     elements = ET.SubElement(system, _q("ssd:Elements"))
-    sources, by_file = {}, {}   # instance -> archive member; one member per FMU file, shared by its instances
+    by_file = {}   # one archive member per FMU file, shared by its instances
     for inst, fmu in loaded.items():
         key = str(Path(fmus[inst]).resolve())
         if key not in by_file:
             name = f"resources/{Path(fmus[inst]).name}"
             by_file[key] = name if name not in by_file.values() else f"resources/{inst}_{Path(fmus[inst]).name}"
-        source = sources[inst] = by_file[key]
-        comp = ET.SubElement(elements, _q("ssd:Component"), {"name": inst, "source": source,
-                                                             "type": "application/x-fmu-sharedlibrary"})
-        connectors = ET.SubElement(comp, _q("ssd:Connectors"))
-        for causality in ("input", "output", "parameter"):
-            for name in fmu.names(causality):
-                var = fmu.variables[name]
-                _typed(ET.SubElement(connectors, _q("ssd:Connector"), {"name": var.name, "kind": causality}), var)
-        mine = {split(k)[1]: v for k, v in parameters.items() if split(k)[0] == inst}
-        if mine:
-            values = ET.SubElement(ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")),
-                                                 _q("ssd:ParameterBinding")), _q("ssd:ParameterValues"))
-            pset = ET.SubElement(values, _q("ssv:ParameterSet"), {"version": "1.0", "name": "parameters"})
-            plist = ET.SubElement(pset, _q("ssv:Parameters"))
-            for name, value in mine.items():
-                var = fmu.variable(name, ("parameter", "input"))
-                try:
-                    typed = parse_value(value, var)
-                except ValueError as e:
-                    raise CosimError(f"{inst}.{e}") from None
-                _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": var.name}), var, typed)
-    connection_list = ET.SubElement(system, _q("ssd:Connections"))
-    for connection in connections:
-        start, dest, scaling = parse_connection(connection)
-        (a, y), (b, x) = split(start), split(dest)
-        con = ET.SubElement(connection_list, _q("ssd:Connection"), {
-            "startElement": a, "startConnector": own[a][y], "endElement": b, "endConnector": own[b][x]})
-        if scaling:
-            ET.SubElement(con, _q("ssc:LinearTransformation"), {"factor": repr(scaling[0]),
-                                                                "offset": repr(scaling[1])})
+        _component(elements, inst, fmu, by_file[key], {split(k)[1]: v for k, v in parameters.items()
+                                                       if split(k)[0] == inst})
+    _connections(ET.SubElement(system, _q("ssd:Connections")), connections, own)
     annotations = ET.SubElement(system, _q("ssd:Annotations"))
     note = ET.SubElement(ET.SubElement(annotations, _q("ssc:Annotation"), {"type": ANNOTATION}), _q("hvsc:Scenario"))
     note.text = json.dumps({"step": scenario.step, "coupling": scenario.coupling, "names": names})
@@ -136,9 +101,61 @@ def export(scenario, fmus, source, out, parameters=None):
     with atomic_open(out, "wb") as f:
         with zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ET.tostring(root, xml_declaration=True, encoding="UTF-8"))
-            for file, source in by_file.items():
-                z.write(file, source)
+            for file, member in by_file.items():
+                z.write(file, member)
     return Path(out)
+
+
+def _with_sources(scenario, fmus, source, parameters):
+    """(fmus, parameters, connections) with a SignalSource component for each of the scenario's signals,
+    its parameters and its connection into the signal's input."""
+    fmus, parameters, connections = dict(fmus), dict(parameters), list(scenario.connections)
+    for dest, spec in scenario.signals.items():
+        component = source_name(dest)
+        if component in fmus:
+            raise CosimError(f"cannot export the signal into {dest}: an instance is already named {component}")
+        fmus[component] = source
+        parameters.update({f"{component}.{k}": v for k, v in source_parameters(spec, dest).items()})
+        connections.append([f"{component}.y", dest])
+    return fmus, parameters, connections
+
+
+def _component(elements, inst, fmu, member, mine):
+    """The ssd:Component of one instance: its connectors, and its parameter values `mine` {name: value},
+    typed and checked by its model description."""
+    comp = ET.SubElement(elements, _q("ssd:Component"), {"name": inst, "source": member,
+                                                         "type": "application/x-fmu-sharedlibrary"})
+    connectors = ET.SubElement(comp, _q("ssd:Connectors"))
+    for causality in ("input", "output", "parameter"):
+        for name in fmu.names(causality):
+            var = fmu.variables[name]
+            _typed(ET.SubElement(connectors, _q("ssd:Connector"), {"name": var.name, "kind": causality}), var)
+    if not mine:
+        return
+    values = ET.SubElement(ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")),
+                                         _q("ssd:ParameterBinding")), _q("ssd:ParameterValues"))
+    pset = ET.SubElement(values, _q("ssv:ParameterSet"), {"version": "1.0", "name": "parameters"})
+    plist = ET.SubElement(pset, _q("ssv:Parameters"))
+    for name, value in mine.items():
+        var = fmu.variable(name, ("parameter", "input"))
+        try:
+            typed = parse_value(value, var)
+        except ValueError as e:
+            raise CosimError(f"{inst}.{e}") from None
+        _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": var.name}), var, typed)
+
+
+def _connections(parent, connections, own):
+    """ssd:Connection elements under `parent`, by the FMUs' own variable names (own: {instance: {system
+    name: FMU name}}), with ssc:LinearTransformation where scaled."""
+    for connection in connections:
+        start, dest, scaling = parse_connection(connection)
+        (a, y), (b, x) = split(start), split(dest)
+        con = ET.SubElement(parent, _q("ssd:Connection"), {
+            "startElement": a, "startConnector": own[a][y], "endElement": b, "endConnector": own[b][x]})
+        if scaling:
+            ET.SubElement(con, _q("ssc:LinearTransformation"), {"factor": repr(scaling[0]),
+                                                                "offset": repr(scaling[1])})
 
 
 def load(path):

@@ -131,10 +131,9 @@ class _Exchanges:
         With c the largest relative change of a pass and q the ratio of two successive passes' changes
         (the loop's contraction), the error left is about c q / |1 - q| (exact for a linear loop of one
         eigenvalue q > 0, an upper bound for q < 0); a pass that changes nothing beyond rounding
-        (ROUNDING) is done. Every second pass
-        of plain iteration is followed by a vector Aitken step (Irons and Tuck) on a loop of Real
-        connections: exact for a linear loop, it also finds the solution of one whose plain iteration would
-        diverge (|q| > 1), and makes |q| near 1 cost a few passes instead of thousands."""
+        (ROUNDING) is done. Every second pass of plain iteration is followed by a vector Aitken step (Irons
+        and Tuck) on a loop of Real connections: exact for a linear loop, it also finds the solution of one
+        whose plain iteration would diverge (|q| > 1), and makes |q| near 1 cost a few passes, not thousands."""
         values, watched, scales = self.values, loop.watched, loop.scales
         origin = [values[i] for i in watched]   # where the two passes before an extrapolation start
         trail, last, q, every = [origin], None, None, False

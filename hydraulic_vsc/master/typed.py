@@ -96,9 +96,6 @@ def parse_value(text_or_value, var):
                              f"(got {v!r})")
         if value is None:
             raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})")
-        wrong = _out_of_range(value, var)
-        if wrong:
-            raise ValueError(f"{name} is {wrong}: give a whole number in that range (got {v!r})")
     elif kind == "Real":
         try:
             if isinstance(v, bool):
@@ -108,11 +105,13 @@ def parse_value(text_or_value, var):
             raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite (got {v!r})")
-        if _out_of_range(value, var):
-            raise ValueError(f"{name} is {_out_of_range(value, var)}: give a number in that range (got {v!r})")
     else:
         raise ValueError(f"{name} has type {var.type}{' (an array)' if kind == 'Array' else ''}, which this "
                          f"master does not set")
+    wrong = _out_of_range(value, var)
+    if wrong:
+        raise ValueError(f"{name} is {wrong}: give a {'' if kind == 'Real' else 'whole '}number in that range "
+                         f"(got {v!r})")
     if var.min is not None and value < float(var.min):
         raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
     if var.max is not None and value > float(var.max):

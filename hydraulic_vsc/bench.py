@@ -30,6 +30,15 @@ def cpu():
     return platform.processor() or platform.machine()
 
 
+def rss():
+    """This process's resident memory [bytes] (Linux: /proc; elsewhere the peak, from getrusage)."""
+    try:
+        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:
+        import resource
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
 def best(f, repeat=3):
     """(the least wall time [s] of `repeat` calls of f(), the last call's result)."""
     seconds, result = math.inf, None

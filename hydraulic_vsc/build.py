@@ -70,11 +70,11 @@ def build(model, out_dir="build", fmi=2):
     with tempfile.TemporaryDirectory(prefix="hvsc_build_") as tmp:
         stage = Path(tmp) / "stage"
         stage.mkdir()
-        shutil.copy2(script, stage)
+        slave = stage_script(script, stage, model, fmi)
         for helper in helpers:
             shutil.copy2(helper, stage)
         stage_model_packages(stage)
-        extra = [str(stage / h.name) for h in helpers] + [str(stage / BUNDLED)]
+        extra = [str(stage / h.name) for h in helpers] + [str(p) for p in (slave, stage / BUNDLED) if p]
         made = Path(tmp) / "out"
         builder = "pythonfmu" if fmi == 2 else "pythonfmu3"
         cmd = [sys.executable, "-m", builder, "build", "-f", str(stage / script.name), "-d", str(made), *extra]
@@ -90,6 +90,32 @@ def build(model, out_dir="build", fmi=2):
             shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target
+
+
+# pythonfmu 0.7's binary compiles and runs the FMU's script again at every instantiation (its findClass),
+# and what that run makes it never frees (it leaks the list of the class's bases): a class defined in the
+# script would be made anew and leaked with its code, 11 kB a run. So the wrapper's class lives in a module
+# of its own and the script only imports it. findClass also Py_DECREFs the script module's dict, a borrowed
+# reference: the script takes one reference a run to match, or the dict would be freed under the module.
+STUB = '''"""The FMU's script for pythonfmu: {model} lives in {module} (see hydraulic_vsc/build.py, STUB)."""
+import ctypes
+
+from {module} import {model}
+
+ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
+'''
+
+
+def stage_script(script, stage, model, fmi):
+    """Stage the wrapper `script`: as is for pythonfmu3, else as the module hvsc_slave_<model> beside a stub
+    script <model>.py (STUB); returns the file to bundle beside the script, None if none."""
+    if fmi != 2:
+        shutil.copy2(script, stage)
+        return None
+    module = f"hvsc_slave_{model}"
+    shutil.copy2(script, stage / f"{module}.py")
+    (stage / script.name).write_text(STUB.format(model=model, module=module))
+    return stage / f"{module}.py"
 
 
 def stage_model_packages(stage):

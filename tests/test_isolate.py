@@ -83,7 +83,8 @@ def test_hang_is_stopped_by_timeout_and_leaves_no_files_behind(tmp_path, faulty)
     assert "f: doStep did not return within 0.5 s at t = 0.05 s; its worker process was killed" in done.stderr
     assert time.perf_counter() - started < 60   # not a hang (a generous bound: spawning Pythons on a busy CI)
     assert (tmp_path / "r.csv").read_text().splitlines()[-1].startswith("# incomplete")
-    assert list(scratch.iterdir()) == []   # the killed worker's unzipped FMU is gone too
+    # the killed worker's unzipped FMU is gone too: the project's temporary root stays, empty
+    assert [p.relative_to(scratch).parts[0] for p in scratch.rglob("*")] == [f"hydraulic-vsc-{os.getuid()}"]
 
 
 @pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])

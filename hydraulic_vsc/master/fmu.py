@@ -4,6 +4,7 @@ import zipfile
 from ctypes import byref
 from pathlib import Path
 
+from . import pythonfmu_hygiene as imports
 from .errors import CosimError
 from .unzip import unzip_to_temp
 
@@ -147,6 +148,7 @@ class FMU:
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance
         self._unzipped = None
+        self._imports = None   # what pythonfmu_hygiene.left returned, until free
 
     def variable(self, name, causality=None):
         """The model variable `name`, checked to exist (and to have one of the given causalities)."""
@@ -188,6 +190,7 @@ class FMU:
         self._start, self._stop = start_time, stop_time
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
+        token = imports.entering(self._unzipped)
         try:
             if self.fmi3:
                 from fmpy.fmi3 import FMU3Slave
@@ -202,6 +205,8 @@ class FMU:
         except Exception as e:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
+        finally:
+            self._imports = imports.left(token, self._slave is not None)
         if not self.fmi3:
             self.call("setupExperiment", startTime=start_time, stopTime=stop_time, time=start_time)
 
@@ -327,4 +332,6 @@ class FMU:
                 self._slave = None
         if _INSTANCES.get(self.instance) is self:
             del _INSTANCES[self.instance]
+        imports.released(self._imports)
+        self._imports = None
         self._unzipped = None   # the folder stays for the next instance of this FMU (see _extracted)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .errors import CosimError
 from .fmu import FMU
+from .unzip import session_folder
 
 
 class IsolatedFMU(FMU):
@@ -39,7 +40,7 @@ class IsolatedFMU(FMU):
         self._conn, child = Pipe()
         package_root = str(Path(__file__).resolve().parents[2])
         # the worker unzips the FMU under a folder of ours, removed here even when the worker is killed
-        self._tmp = tempfile.mkdtemp(prefix=f"hvsc_worker_{self.path.stem}_")
+        self._tmp = tempfile.mkdtemp(prefix=f"worker_{self.path.stem}_", dir=session_folder())
         paths = [package_root, *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "TMPDIR": self._tmp}
         self._worker = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.master.worker", str(child.fileno())],

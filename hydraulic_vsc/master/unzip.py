@@ -1,11 +1,29 @@
-"""Unzipping FMUs and SSP archives without letting a member land outside the target folder (zip slip)."""
+"""Unzipping FMUs and SSP archives without letting a member land outside the target folder (zip slip), into
+temporary folders of the project's own.
+
+Every process unzips under one folder, <system temp>/hydraulic-vsc-<uid>/<pid>-XXXX/ (its session folder),
+and holds an flock on the folder's LOCK file for as long as it lives; it removes the folder when it exits.
+A process killed outright cannot, so each process, at its first unzip, removes the session folders whose
+lock is free: the kernel drops a dead process's locks (SIGKILL included), while a live one's, another test
+session's or sweep's, stays held. A folder without its lock file yet (its process is just making it) goes
+only when no process has the pid in its name. Nothing is judged by age.
+"""
 import atexit
+import os
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 
 from .errors import CosimError
+
+try:
+    import fcntl
+except ImportError:   # not POSIX: the pid in the folder's name is the only sign of life
+    fcntl = None
+
+LOCK = "LOCK"
+_SESSION = {}   # pid -> (this process's session folder, the open lock file's descriptor)
 
 
 def unzip(path, folder, what):
@@ -25,7 +43,84 @@ def unzip(path, folder, what):
 
 
 def unzip_to_temp(path, prefix, what):
-    """unzip() into a fresh temporary folder named with `prefix`, removed when the process exits."""
-    folder = Path(tempfile.mkdtemp(prefix=prefix))
-    atexit.register(shutil.rmtree, folder, True)
-    return unzip(path, folder, what)
+    """unzip() into a fresh folder named with `prefix` in this process's session folder."""
+    return unzip(path, Path(tempfile.mkdtemp(prefix=prefix, dir=session_folder())), what)
+
+
+def root():
+    """The folder all session folders of this user go in."""
+    return Path(tempfile.gettempdir()) / f"hydraulic-vsc-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+
+
+def session_folder():
+    """This process's session folder, made at the first call (after removing the dead processes' ones)."""
+    pid = os.getpid()
+    if pid not in _SESSION:   # first call, or a forked child: a folder of its own
+        base = root()
+        try:
+            base.mkdir(mode=0o700, exist_ok=True)
+            remove_stale(base)
+            folder = Path(tempfile.mkdtemp(prefix=f"{pid}-", dir=base))
+            fd = os.open(folder / LOCK, os.O_CREAT | os.O_RDWR, 0o600)
+        except OSError as e:
+            raise CosimError(f"cannot make a temporary folder under {base}: {e.strerror}") from None
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)   # a new file: no one else holds it
+        _SESSION.clear()
+        _SESSION[pid] = (folder, fd)
+        atexit.register(_remove_own, pid)
+    return _SESSION[pid][0]
+
+
+def _remove_own(pid):
+    if pid == os.getpid() and pid in _SESSION:
+        folder, fd = _SESSION.pop(pid)
+        shutil.rmtree(folder, ignore_errors=True)
+        os.close(fd)
+
+
+def remove_stale(base):
+    """Remove the session folders under `base` whose process is dead; return how many went."""
+    removed = 0
+    for entry in os.scandir(base):
+        pid = entry.name.partition("-")[0]
+        if not entry.is_dir(follow_symlinks=False) or not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        held = _owner_dead(Path(entry.path), int(pid))
+        if held is not None:
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed += 1
+            if held >= 0:
+                os.close(held)
+    return removed
+
+
+def _owner_dead(folder, pid):
+    """None if the process that made `folder` may be alive; else the descriptor of its lock file, locked
+    here so that no other cleaner races for the folder (-1 if it has no lock file yet and no process has
+    its pid)."""
+    try:
+        fd = os.open(folder / LOCK, os.O_RDWR)
+    except FileNotFoundError:
+        return None if _alive(pid) else -1
+    except OSError:
+        return None
+    try:
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        elif _alive(pid):
+            raise BlockingIOError
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -11,8 +11,9 @@ import sys
 import time
 from pathlib import Path
 
-from . import api, build as builder, sweep
-from .analysis import metrics, plots
+# only what `run` needs: sweep, plots (matplotlib), report (scipy), ssp come with their commands
+from . import api, build as builder
+from .analysis import metrics
 from .files import atomic_open
 from .master import COUPLINGS, FMU, CosimError, Interrupted, RunFailed, request_stop
 from .scenario import BASELINE
@@ -211,6 +212,7 @@ def cmd_run(args):
             json.dump(values, f, indent=2)
             f.write("\n")
     if args.plot:
+        from .analysis import plots
         plots.components(results, args.plot, title=args.scenario or BASELINE)
     print(summary(results, args, elapsed, values))
 
@@ -251,6 +253,7 @@ def dask_client(address):
 
 
 def cmd_sweep(args):
+    from . import sweep
     client = dask_client(args.dask) if args.dask else None
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **_system(args), sample=args.sample or 0,
@@ -270,6 +273,8 @@ def cmd_sweep(args):
 
 
 def cmd_plot(args):
+    from . import sweep
+    from .analysis import plots
     inputs = [Path(p) for p in args.inputs]
     if len(inputs) == 1 and (inputs[0].is_dir() or inputs[0].name == sweep.TABLE):
         table = inputs[0] / sweep.TABLE if inputs[0].is_dir() else inputs[0]

@@ -3,13 +3,15 @@ from pythonfmu import DefaultExperiment, Fmi2Causality as C
 from pythonfmu.enums import Fmi2Status
 
 from hvsc_fmi import DescribedSlave
-from hvsc_model.plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters
+from hvsc_model.plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters, kernel
 from hvsc_plant_slot import PlantSlot
 
 
 # The parameters a fault may change during a run (supply pressure drop, stiffness change, entrained air,
 # a valve that saturates...)
 TUNABLE = ("p_s", "p_e", "k_e", "x_e", "beta", "d", "tau", "C_d", "x_sp_max")
+# one string object, logged by every instance: pythonfmu 0.7 keeps a reference to each message it forwards
+KERNEL = f"plant kernel: {kernel()}"
 
 
 class HydraulicActuator(PlantSlot, DescribedSlave):
@@ -18,6 +20,7 @@ class HydraulicActuator(PlantSlot, DescribedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self.log(KERNEL)
         self.params = PlantParameters()
         self.x0, self.v0 = 0.0, 0.0
         self.p_i0 = self.p_o0 = 0.5 * (self.params.p_s + self.params.p_e)

@@ -13,7 +13,7 @@ import numpy as np
 from .controller import ControllerParameters, control
 from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
-from . import api, build as builder, yardstick
+from . import api, build as builder, endurance, yardstick
 from .analysis import accuracy
 from .master import FMU, CoSimulation
 
@@ -28,15 +28,6 @@ def cpu():
     except OSError:
         pass
     return platform.processor() or platform.machine()
-
-
-def rss():
-    """This process's resident memory [bytes] (Linux: /proc; elsewhere the peak, from getrusage)."""
-    try:
-        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except OSError:
-        import resource
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 def best(f, repeat=3):
@@ -160,13 +151,14 @@ def sweep_scaling(build_dir, out):
     return walls
 
 
-def run(build_dir="build"):
-    """Measure everything and return the report's lines."""
+def run(build_dir="build", runs=1000):
+    """Measure everything and return the report's lines; `runs`: the count of the endurance figures."""
     builder.ensure_built(build_dir)
     lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
     with tempfile.TemporaryDirectory() as tmp:
         whole = whole_process(build_dir, Path(tmp) / "r.csv")
+        imports, top, unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
         loop, n, res = loop_per_step(build_dir)
         isolated, _, _ = loop_per_step(build_dir, isolate=True)
@@ -175,9 +167,14 @@ def run(build_dir="build"):
         ours_alone = plant_only(builder.fmu_path("HydraulicActuator", build_dir))
         c_alone = plant_only(c_plant, names={"plant": {"u": "valve_cmd"}})
         scaling = sweep_scaling(build_dir, tmp)
+        many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
+        worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
     per_step = loop / n * 1e6
     lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
-              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 50x), "
+              f"  its imports (python -X importtime): {imports:.2f} s, numpy {top.get('numpy', 0):.2f} s, fmpy "
+              f"{top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
+              f"{', '.join(unwanted) or 'none'}",
+              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 70x), "
               f"{per_step:.0f} us per exchange step",
               f"stepping loop with --isolate (each FMU in a worker process): {isolated:.3f} s, "
               f"{(isolated - loop) / n * 1e6:.0f} us more per exchange step", ""]
@@ -192,12 +189,27 @@ def run(build_dir="build"):
               f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
     lines += ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
               f"  project's plant FMU {ours_alone:.0f} us per step, C plant FMU {c_alone:.0f} us per step: "
-              f"ratio {ours_alone / c_alone:.1f} (target <= 2)", ""]
-    one, many = scaling[1], scaling[max(scaling)]
-    lines += [f"sweep of 8 runs of 4 s (design-constant): {one:.1f} s with 1 worker process, {many:.1f} s with "
-              f"{max(scaling)}: speed-up {one / many:.2f} on {max(scaling)} cores", ""]
-    lines += ["integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
+              f"ratio {ours_alone / c_alone:.2f} (target <= 1.0)", ""]
+    one, most = scaling[1], scaling[max(scaling)]
+    lines += [f"sweep of 8 runs of 4 s (design-constant): {one:.1f} s with 1 worker process, {most:.1f} s with "
+              f"{max(scaling)}: speed-up {one / most:.2f} on {max(scaling)} cores (target 1.9)", ""]
+    for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
+                     (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):
+        lines += [f"{label}:",
+                  f"  first {m['block']} runs {m['first_s'] * 1e3:.2f} ms a run, last {m['block']} "
+                  f"{m['last_s'] * 1e3:.2f} ms: {m['last_s'] / m['first_s']:.3f}x (target within 10 %)",
+                  f"  RSS {m['growth_mb']:+.1f} MB ({m['growth_mb'] * 1e3 / m['runs']:.1f} kB a run), sys.path "
+                  f"{m['sys_path'][0]} -> {m['sys_path'][1]} entries, sys.modules {m['sys_modules'][0]} -> "
+                  f"{m['sys_modules'][1]}"]
+    lines += ["", "integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
               "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
     for name, err, us in integrators():
         lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
+    lines += ["", "the issue's table, as measured above:",
+              f"  whole run process             {SPAN / whole:6.1f}x real time        target >= 20x",
+              f"  stepping loop alone           {SPAN / loop:6.1f}x real time        target >= 70x",
+              f"  plant FMU / C plant FMU       {ours_alone / c_alone:6.2f}                    target <= 1.0",
+              f"  last / first of {runs} runs  {many['last_s'] / many['first_s']:6.3f}, RSS "
+              f"{many['growth_mb']:+.1f} MB     target within 10 %, flat",
+              f"  sweep speed-up, {max(scaling)} cores       {one / most:6.2f}                    target >= 1.9"]
     return lines

@@ -9,6 +9,7 @@ provides the package the others find (the model packages import each other relat
 """
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from . import compiled as kernels
 from .master import CosimError
 
 # the model identifiers of the FMI 2.0 FMUs, each built from fmu_src/<model>.py
@@ -37,7 +39,8 @@ def sources(model, fmi=2):
     fmu_src = _package_dir("hydraulic_vsc.fmu_src")
     files = [fmu_src / f"{model}.py" if fmi == 2 else fmu_src / "fmi3" / f"{model}.py", *_helpers(fmi)]
     for package in MODEL_PACKAGES:
-        files += sorted(_package_dir(f"hydraulic_vsc.{package}").glob("*.py"))
+        files += sorted(_package_dir(f"hydraulic_vsc.{package}").glob("*.py")) + \
+            sorted(_package_dir(f"hydraulic_vsc.{package}").glob("*.pxd"))
     return files + ([fmu_src / "shim" / "hvsc_shim.c"] if fmi == 2 else [])
 
 
@@ -57,8 +60,10 @@ def is_fresh(model, out_dir="build", fmi=2):
     return target.is_file() and target.stat().st_mtime >= max(f.stat().st_mtime for f in sources(model, fmi))
 
 
-def build(model, out_dir="build", fmi=2):
-    """Build one FMU into out_dir (FMI 3.0: out_dir/fmi3); it appears under its final name only when complete."""
+def build(model, out_dir="build", fmi=2, compiled=True):
+    """Build one FMU into out_dir (FMI 3.0: out_dir/fmi3); it appears under its final name only when complete.
+    compiled: the FMI 2.0 plant carries the compiled kernel (hydraulic_vsc.compiled) when Cython and gcc are
+    here; False, or elsewhere, the Python one. Its modelDescription's generationTool says which."""
     table = FMUS if fmi == 2 else FMUS3
     if model not in table:
         raise CosimError(f"unknown FMI {fmi} FMU '{model}' (the project builds {', '.join(table)})")
@@ -73,7 +78,10 @@ def build(model, out_dir="build", fmi=2):
         slave = stage_script(script, stage, model, fmi)
         for helper in helpers:
             shutil.copy2(helper, stage)
-        stage_model_packages(stage)
+        bundle = stage_model_packages(stage)
+        kernel = None
+        if model == "HydraulicActuator":
+            kernel = kernels.compile_plant(bundle / "plant") if compiled else "Python (built so)"
         extra = [str(stage / h.name) for h in helpers] + [str(p) for p in (slave, stage / BUNDLED) if p]
         made = Path(tmp) / "out"
         builder = "pythonfmu" if fmi == 2 else "pythonfmu3"
@@ -85,7 +93,7 @@ def build(model, out_dir="build", fmi=2):
             raise CosimError(f"{builder} could not build {model}: {last[-1] if last else 'no output'}")
         partial = target.with_name(f".{target.name}.partial")
         if fmi == 2 and shutil.which("gcc"):
-            add_shim(built, partial, model, Path(tmp))
+            add_shim(built, partial, model, Path(tmp), kernel)
         else:
             shutil.copyfile(built, partial)
         os.replace(partial, target)
@@ -143,9 +151,10 @@ def python_config(wrapper):
     return text
 
 
-def add_shim(built, out, model, tmp):
+def add_shim(built, out, model, tmp, kernel=None):
     """Copy the FMU `built` to `out` with fmu_src/shim/hvsc_shim.c as its linux64 binary, in front of
-    pythonfmu's (renamed <model>_pythonfmu.so), so that C and C++ hosts can load it (see the shim)."""
+    pythonfmu's (renamed <model>_pythonfmu.so), so that C and C++ hosts can load it (see the shim); `kernel`,
+    the plant kernel's description, is appended to the model description's generationTool."""
     import fmpy
     source = _package_dir("hydraulic_vsc.fmu_src") / "shim" / "hvsc_shim.c"
     shim = tmp / "shim.so"
@@ -157,6 +166,9 @@ def add_shim(built, out, model, tmp):
     with zipfile.ZipFile(built) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             data = src.read(item)
+            if item.filename == "modelDescription.xml" and kernel:
+                data = re.sub(rb'generationTool="([^"]*)"', lambda m: b'generationTool="' + m[1] +
+                              f"; plant kernel {kernel}".encode() + b'"', data, count=1)
             dst.writestr(f"binaries/linux64/{model}_pythonfmu.so" if item.filename == binary else item, data)
             if item.filename == binary:
                 (tmp / "wrapper.so").write_bytes(data)

@@ -163,6 +163,9 @@ def parser():
     bn = sub.add_parser("bench", help="measure a run's cost, where an exchange step's time goes, the plant "
                                        "against a C plant FMU, and integrator designs (about a minute)")
     bn.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+    bn.add_argument("--runs", type=int, default=1000,
+                    help="consecutive runs in one process, and runs of a sweep in one worker, to time and weigh "
+                         "(default 1000; 10000 for the figure of a night's Monte Carlo study)")
 
     x = sub.add_parser("export-ssp", help="write a scenario and its FMUs as an SSP 1.0 archive")
     _system_options(x)
@@ -292,7 +295,9 @@ def cmd_plot(args):
 
 def cmd_bench(args):
     from . import bench
-    print("\n".join(bench.run(args.build_dir)))
+    if args.runs < 10:
+        raise CosimError(f"--runs must be at least 10 (got {args.runs})")
+    print("\n".join(bench.run(args.build_dir, args.runs)))
 
 
 def cmd_export_ssp(args):

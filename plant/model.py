@@ -22,6 +22,12 @@ OUTPUTS = (("F", "N", "net hydraulic force on the piston, A_i p_i - A_o p_o"),
 DEFAULT_TOLERANCE = 1e-6  # integrator rtol: 2.4e-5 of each output's range at 3 ms measured, tests hold < 1e-3
 
 
+def kernel() -> str:
+    """Which build of this module runs: "compiled" (the C extension module `hydraulic-vsc build` puts in the
+    plant FMU, see hydraulic_vsc/compiled.py) or "Python" (this file)."""
+    return "Python" if __file__.endswith(".py") else "compiled"
+
+
 def signed_root(dp: float, dp_lam: float) -> float:
     """sign(dp) sqrt(|dp|), regularised below dp_lam [Pa] to a linear law.
 

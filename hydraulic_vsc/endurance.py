@@ -1,0 +1,96 @@
+"""Many runs in one process, as a Monte Carlo study makes them: does the thousandth run cost what the first
+did, and does the process grow? And what does a `run` process import? Figures for `hydraulic-vsc bench`.
+
+Each measurement runs in a fresh Python process of its own, so that what the bench did before does not
+count, and prints one JSON line.
+"""
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+# the modules a plain `run` must not load: plots, the report, the sweeps, SSP, and what they pull in
+NOT_FOR_RUN = ("matplotlib", "scipy", "hydraulic_vsc.analysis.report", "hydraulic_vsc.analysis.plots",
+               "hydraulic_vsc.sweep", "hydraulic_vsc.ssp")
+
+
+def rss():
+    """This process's resident memory [bytes] (Linux: /proc; elsewhere the peak, from getrusage)."""
+    try:
+        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:
+        import resource
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _stats(times, before, after):
+    """{first, last: mean s per run of the first and last thousand (a tenth when fewer), growth_mb,
+    sys_path, sys_modules: (before, after)}."""
+    k = max(1, min(1000, len(times) // 10))
+    return {"runs": len(times), "block": k, "first_s": sum(times[:k]) / k, "last_s": sum(times[-k:]) / k,
+            "growth_mb": (after["rss"] - before["rss"]) / 1e6,
+            "sys_path": (before["path"], after["path"]), "sys_modules": (before["modules"], after["modules"])}
+
+
+def _state():
+    return {"rss": rss(), "path": len(sys.path), "modules": len(sys.modules)}
+
+
+def consecutive_runs(count, build_dir, stop_time=0.03, warm=20):
+    """In this process: `count` consecutive api.run calls of the baseline cut to stop_time, after `warm`."""
+    from . import api
+    sc = api.load_scenario()
+    for _ in range(warm):
+        api.run(sc, stop_time=stop_time, build_dir=build_dir)
+    before, times = _state(), []
+    for _ in range(count):
+        t = time.perf_counter()
+        api.run(sc, stop_time=stop_time, build_dir=build_dir)
+        times.append(time.perf_counter() - t)
+    return _stats(times, before, _state())
+
+
+def sweep_in_one_worker(count, build_dir, out_dir, stop_time=0.3):
+    """In this process, as a sweep's one worker: `robustness --sample count` cut to stop_time."""
+    from . import sweep
+    sweep.run("robustness", vary={"stop_time": [stop_time]}, sample=20, workers=1, out_dir=out_dir,
+              build_dir=build_dir)   # the first runs import and allocate what later runs reuse
+    stamps = []
+    before = _state()
+    sweep.run("robustness", vary={"stop_time": [stop_time]}, sample=count, workers=1, out_dir=out_dir,
+              build_dir=build_dir, progress=lambda done, total, row: stamps.append(time.perf_counter()))
+    return _stats([b - a for a, b in zip(stamps, stamps[1:])], before, _state())
+
+
+def in_fresh_process(function, *args):
+    """Run one of this module's measurements (its name, its arguments: JSON values) in a fresh interpreter."""
+    code = ("import json, sys; from hydraulic_vsc import endurance; "
+            f"print(json.dumps(endurance.{function}(*json.loads(sys.argv[1]))))")
+    out = subprocess.run([sys.executable, "-c", code, json.dumps([str(a) if not isinstance(a, (int, float))
+                                                                   else a for a in args])],
+                         capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def run_imports(build_dir, out):
+    """(import time [s] of `run`'s modules by -X importtime, {module: s} of the largest, [modules of
+    NOT_FOR_RUN it loaded]) for a `hydraulic-vsc run` process."""
+    cmd = [sys.executable, "-X", "importtime", "-m", "hydraulic_vsc.cli", "run", "--build-dir", str(build_dir),
+           "--stop-time", "0.03", "--out", str(out)]
+    err = subprocess.run(cmd, capture_output=True, text=True, check=True).stderr
+    total, top, loaded = 0.0, {}, []
+    for line in err.splitlines():
+        if not line.startswith("import time:") or "|" not in line or "cumulative" in line:
+            continue
+        _, cumulative, name = line.split("|")
+        seconds, name = int(cumulative) * 1e-6, name.rstrip()
+        if not name.startswith("  "):   # a top-level import: its cumulative time counts once
+            total += seconds
+        name = name.strip()
+        if name in ("numpy", "fmpy", "hydraulic_vsc.cli"):
+            top[name] = max(top.get(name, 0.0), seconds)
+        if name.split(".")[0] in NOT_FOR_RUN or name in NOT_FOR_RUN:
+            loaded.append(name)
+    return total, top, loaded

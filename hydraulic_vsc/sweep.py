@@ -15,6 +15,7 @@ import itertools
 import math
 import multiprocessing
 import os
+import pickle
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -103,6 +104,25 @@ def split_point(point):
     return {k: v for k, v in point.items() if k not in RUN_OPTIONS}, options
 
 
+_SYSTEM = {}   # this worker's system, by what defines it: its FMUs opened once, for all the sweep's runs
+
+
+def _system(scenario, fmus, isolation):
+    """The CoSimulation of the sweep's system in this worker: made at its first run, then reused, so a run
+    neither rereads the model descriptions nor checks the connections again (the FMUs stay unzipped too,
+    see master.fmu). A changed FMU file or another system makes a new one."""
+    key = pickle.dumps((sorted((k, str(v), os.stat(v).st_mtime_ns) for k, v in fmus.items()), scenario.connections,
+                        scenario.signals, str(scenario.folder), scenario.names, scenario.events, isolation))
+    if key not in _SYSTEM:
+        _SYSTEM.clear()
+        _SYSTEM[key] = CoSimulation(fmus, scenario.connections, scenario.signals, folder=scenario.folder,
+                                    names=scenario.names, events=scenario.events, **isolation)
+    system = _SYSTEM[key]
+    for fmu in system.fmus.values():
+        fmu.log.clear()   # each run's results carry its own log
+    return system
+
+
 def _run_point(task):
     """Run one grid point, write its CSV, return its table row. Runs in a worker process."""
     index, scenario, parameters, point, fmus, out, window, isolation = task
@@ -110,13 +130,19 @@ def _run_point(task):
     row = {"run": index, **point, "status": "ok", "error": "", "file": f"{RUNS}/{out.name}"}
     results = None
     try:
-        results = api.run(scenario, set={**parameters, **settings}, swap=fmus, **options, **isolation)
+        system = _system(scenario, fmus, isolation)
+        system.parameters = system.checked({**parameters, **settings})
+        results = system.run(options.get("step", scenario.step), options.get("stop_time", scenario.stop_time),
+                             scenario.start_time, options.get("coupling", scenario.coupling))
     except Interrupted:   # Ctrl-C stops the sweep, not just this run
+        _SYSTEM.clear()
         raise
     except RunFailed as e:
         results, row["status"], row["error"] = e.results, "failed", str(e)
     except CosimError as e:
         row["status"], row["error"] = "failed", str(e)
+    if row["status"] != "ok":
+        _SYSTEM.clear()   # a failed FMU starts the next run afresh
     if results is not None and len(results.time):
         api.write_csv(results, out)
     else:

@@ -125,12 +125,3 @@ def released(folder, instances=1):
     if _LIVE[folder] <= 0:
         del _LIVE[folder]
 
-
-def forget(unzipped):
-    """Call before removing an unzipped folder: its modules leave sys.modules (their files are going)."""
-    folder = os.path.join(os.path.abspath(unzipped), "resources")
-    for name, module in _KEPT.pop(folder, {}).items():
-        if sys.modules.get(name) is module:
-            del sys.modules[name]
-    _NAMES.pop(folder, None)
-    _LIVE.pop(folder, None)

@@ -205,7 +205,7 @@ def run(build_dir="build", runs=1000):
     for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
                      (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):
         lines += [f"{label}:",
-                  f"  first {m['block']} runs {m['first_s'] * 1e3:.2f} ms a run, last {m['block']} "
+                  f"  first {m['block']} runs {m['first_s'] * 1e3:.2f} ms CPU a run (median), last {m['block']} "
                   f"{m['last_s'] * 1e3:.2f} ms: {m['last_s'] / m['first_s']:.3f}x (target within 10 %)",
                   f"  RSS {m['growth_mb']:+.1f} MB ({m['growth_mb'] * 1e3 / m['runs']:.1f} kB a run), sys.path "
                   f"{m['sys_path'][0]} -> {m['sys_path'][1]} entries, sys.modules {m['sys_modules'][0]} -> "

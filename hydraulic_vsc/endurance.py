@@ -6,6 +6,7 @@ count, and prints one JSON line.
 """
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -26,11 +27,12 @@ def rss():
 
 
 def _stats(times, before, after):
-    """{first, last: mean s per run of the first and last thousand (a tenth when fewer), growth_mb,
-    sys_path, sys_modules: (before, after)}."""
+    """{first_s, last_s: the median CPU time [s] a run of the first and the last thousand runs (a tenth
+    when fewer), growth_mb, sys_path and sys_modules: (before, after)}. CPU time of this process and the
+    median, because the other processes of a shared machine take the cores in bursts."""
     k = max(1, min(1000, len(times) // 10))
-    return {"runs": len(times), "block": k, "first_s": sum(times[:k]) / k, "last_s": sum(times[-k:]) / k,
-            "growth_mb": (after["rss"] - before["rss"]) / 1e6,
+    return {"runs": len(times), "block": k, "first_s": statistics.median(times[:k]),
+            "last_s": statistics.median(times[-k:]), "growth_mb": (after["rss"] - before["rss"]) / 1e6,
             "sys_path": (before["path"], after["path"]), "sys_modules": (before["modules"], after["modules"])}
 
 
@@ -46,9 +48,9 @@ def consecutive_runs(count, build_dir, stop_time=0.03, warm=20):
         api.run(sc, stop_time=stop_time, build_dir=build_dir)
     before, times = _state(), []
     for _ in range(count):
-        t = time.perf_counter()
+        t = time.process_time()
         api.run(sc, stop_time=stop_time, build_dir=build_dir)
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return _stats(times, before, _state())
 
 
@@ -60,7 +62,7 @@ def sweep_in_one_worker(count, build_dir, out_dir, stop_time=0.3):
     stamps = []
     before = _state()
     sweep.run("robustness", vary={"stop_time": [stop_time]}, sample=count, workers=1, out_dir=out_dir,
-              build_dir=build_dir, progress=lambda done, total, row: stamps.append(time.perf_counter()))
+              build_dir=build_dir, progress=lambda done, total, row: stamps.append(time.process_time()))
     return _stats([b - a for a, b in zip(stamps, stamps[1:])], before, _state())
 
 

@@ -123,7 +123,8 @@ def test_a_run_leaves_no_temporary_folders(tmp_path, fmu_dir):
                            "--stop-time", "0.3", "--out", "r.csv"], capture_output=True, text=True, cwd=tmp_path,
                           env={**os.environ, "TMPDIR": str(scratch)}, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert list(scratch.iterdir()) == []
+    # the project's temporary root stays, empty: the run's session folder went with it
+    assert [p.relative_to(scratch).parts for p in scratch.rglob("*")] == [(f"hydraulic-vsc-{os.getuid()}",)]
 
 
 def test_plots_without_a_reference_step_and_of_foreign_files(tmp_path, fmu_dir):

@@ -128,11 +128,17 @@ def integrators(h=0.003, span=0.6):
     return rows
 
 
-def plant_only(plant, names=None):
-    """us per exchange step of a system of the plant alone, driven by a sine command (no controller)."""
+def plants_alone(plants, repeat=5):
+    """{label: us per exchange step} of each plant alone in the master, driven by a sine command (no
+    controller), for plants {label: (path, name map)}; the runs take turns and each keeps its best, so that
+    the machine's load falls on all alike."""
     signals = {"plant.u": {"type": "sine", "amplitude": 0.5, "frequency": 3.0}}
-    runs = [CoSimulation({"plant": plant}, [], signals, {}, names=names).run(0.003, SPAN) for _ in range(3)]
-    return min(r.loop_s for r in runs) / (len(runs[0].time) - 1) * 1e6
+    best_us = {label: math.inf for label in plants}
+    for _ in range(repeat):
+        for label, (path, names) in plants.items():
+            res = CoSimulation({"plant": path}, [], signals, {}, names=names).run(0.003, SPAN)
+            best_us[label] = min(best_us[label], res.loop_s / (len(res.time) - 1) * 1e6)
+    return best_us
 
 
 def sweep_scaling(build_dir, out, runs=12):
@@ -167,12 +173,14 @@ def run(build_dir="build", runs=1000):
         loop, n, res = loop_per_step(build_dir)
         isolated, _, _ = loop_per_step(build_dir, isolate=True)
         calls = fmi_call_costs(build_dir)
-        plant_us, law_us = module_costs(res["plant.u"][:-1])
+        costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
+        plant_us, law_us = min(c[0] for c in costs), min(c[1] for c in costs)
         ours = builder.fmu_path("HydraulicActuator", build_dir)
-        ours_alone = plant_only(ours)
         kernel = FMU(ours, "plant").md.generationTool
-        python_alone = plant_only(builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False))
-        c_alone = plant_only(c_plant, names={"plant": {"u": "valve_cmd"}})
+        alone = plants_alone({"ours": (ours, None), "C": (c_plant, {"plant": {"u": "valve_cmd"}}),
+                              "python": (builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False),
+                                         None)})
+        ours_alone, c_alone, python_alone = alone["ours"], alone["C"], alone["python"]
         scaling = sweep_scaling(build_dir, tmp)
         many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
         worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))

@@ -81,7 +81,7 @@ def build(model, out_dir="build", fmi=2, compiled=True):
         bundle = stage_model_packages(stage)
         kernel = None
         if model == "HydraulicActuator":
-            kernel = kernels.compile_plant(bundle / "plant") if compiled else "Python (built so)"
+            kernel = kernels.compile_plant(bundle / "plant") if compiled else "Python (as asked)"
         extra = [str(stage / h.name) for h in helpers] + [str(p) for p in (slave, stage / BUNDLED) if p]
         made = Path(tmp) / "out"
         builder = "pythonfmu" if fmi == 2 else "pythonfmu3"
@@ -102,9 +102,10 @@ def build(model, out_dir="build", fmi=2, compiled=True):
 
 # pythonfmu 0.7's binary compiles and runs the FMU's script again at every instantiation (its findClass),
 # and what that run makes it never frees (it leaks the list of the class's bases): a class defined in the
-# script would be made anew and leaked with its code, 11 kB a run. So the wrapper's class lives in a module
-# of its own and the script only imports it. findClass also Py_DECREFs the script module's dict, a borrowed
-# reference: the script takes one reference a run to match, or the dict would be freed under the module.
+# script would be made anew and leaked with its code, 11 kB an instantiation. So the wrapper's class lives
+# in a module of its own and the script only imports it. findClass also Py_DECREFs the script module's dict,
+# a borrowed reference: the script takes one reference a run to match, or the dict would be freed under
+# the module.
 STUB = '''"""The FMU's script for pythonfmu: {model} lives in {module} (see hydraulic_vsc/build.py, STUB)."""
 import ctypes
 

@@ -43,7 +43,9 @@ def compile_plant(package):
     for name in MODULES:
         source = Path(package) / f"{name}.py"
         c_file = source.with_suffix(".c")
-        steps = ([sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "cpow=True", str(source), "-o", str(c_file)],
+        # cpow: err ** -0.2 of a C double stays a double (err >= 0), as Python's float power gives
+        steps = ([sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "cpow=True", str(source), "-o",
+                  str(c_file)],
                  ["gcc", "-shared", "-fPIC", "-O2", "-fno-strict-aliasing", f"-I{include}", str(c_file), "-o",
                   str(source.with_name(name + suffix))])
         for cmd in steps:

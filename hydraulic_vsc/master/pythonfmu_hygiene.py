@@ -75,10 +75,6 @@ class _LiveFolders:
             frame = frame.f_back
         return importlib.machinery.PathFinder.find_spec(name, [having[0]])
 
-    @staticmethod
-    def invalidate_caches():
-        pass
-
 
 def entering(unzipped):
     """Call before instantiating the FMU unzipped in `unzipped`; returns the token for left()."""
@@ -111,17 +107,18 @@ def left(token, instantiated):
     sys.path[:] = [p for p in sys.path if p in path or not os.path.abspath(p).startswith(inside)]
     _KEPT[folder] = {k: sys.modules[k] for k in _of(_NAMES[folder]) if _loaded_from(sys.modules[k], folder)}
     if not instantiated:
-        released(folder, 0)
+        if not _LIVE[folder]:   # no live instance of its own: entering() put it there for the instantiation
+            del _LIVE[folder]
         return None
     _LIVE[folder] += 1
     return folder
 
 
-def released(folder, instances=1):
+def released(folder):
     """Call when the instance that left() returned `folder` for is freed."""
     if folder is None or folder not in _LIVE:
         return
-    _LIVE[folder] -= instances
-    if _LIVE[folder] <= 0:
+    _LIVE[folder] -= 1
+    if not _LIVE[folder]:
         del _LIVE[folder]
 

@@ -141,23 +141,30 @@ def plants_alone(plants, repeat=5):
     return best_us
 
 
-def sweep_scaling(build_dir, out, runs=12):
+def sweep_scaling(build_dir, out, runs=12, repeat=3):
     """{worker processes: wall [s]} of `runs` runs of the 4 s design-constant sweep, one worker against all
-    cores, each on a pool whose workers have started and run once (a long sweep's steady state: their start,
-    about 0.4 s each, is paid once a sweep)."""
+    cores: the best of `repeat` sweeps each, in turns, on pools whose workers have started and run (a long
+    sweep's steady state: a worker's start and first run, about 0.5 s, is paid once a sweep)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     from . import sweep
     gains = [500.0 + 250.0 * k for k in range(runs)]
-    walls = {}
-    for workers in sorted({1, os.cpu_count() or 1}):
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            sweep.run("design-constant", vary={"controller.K_sigma": gains[:workers]}, out_dir=Path(out) / "warm",
-                      build_dir=build_dir, executor=pool)
-            t = time.perf_counter()
-            sweep.run("design-constant", vary={"controller.K_sigma": gains}, out_dir=Path(out) / f"w{workers}",
-                      build_dir=build_dir, executor=pool)
-            walls[workers] = time.perf_counter() - t
+    counts = sorted({1, os.cpu_count() or 1})
+    pools = {n: ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) for n in counts}
+    walls = {n: math.inf for n in counts}
+    try:
+        for n, pool in pools.items():   # enough runs that every worker, however late it starts, gets some
+            sweep.run("design-constant", vary={"controller.K_sigma": (gains * n)[:6 * n]},
+                      out_dir=Path(out) / "warm", build_dir=build_dir, executor=pool)
+        for _ in range(repeat):
+            for n, pool in pools.items():
+                t = time.perf_counter()
+                sweep.run("design-constant", vary={"controller.K_sigma": gains}, out_dir=Path(out) / f"w{n}",
+                          build_dir=build_dir, executor=pool)
+                walls[n] = min(walls[n], time.perf_counter() - t)
+    finally:
+        for pool in pools.values():
+            pool.shutdown()
     return walls
 
 
@@ -208,7 +215,7 @@ def run(build_dir="build", runs=1000):
               f"  its kernel: {kernel.partition('plant kernel ')[2] or 'Python'}; the same FMU with the Python "
               f"kernel {python_alone:.0f} us per step (compiled / Python {ours_alone / python_alone:.2f})", ""]
     one, most = scaling[1], scaling[max(scaling)]
-    lines += [f"sweep of 12 runs of 4 s (design-constant), workers started: {one:.2f} s with 1 worker process, "
+    lines += [f"sweep of 12 runs of 4 s (design-constant), workers started, best of 3: {one:.2f} s with 1 worker, "
               f"{most:.2f} s with {max(scaling)}: speed-up {one / most:.2f} on {max(scaling)} cores (target 1.9)", ""]
     for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
                      (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):

@@ -15,7 +15,7 @@ import time
 from hydraulic_vsc import api
 from hydraulic_vsc.endurance import rss
 from hydraulic_vsc.master import CoSimulation
-from hydraulic_vsc.master.unzip import root
+from hydraulic_vsc.master.unzip import remove_stale, root
 
 SCRIPT = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
@@ -124,3 +124,13 @@ def test_a_killed_run_leaves_its_folder_until_the_next_start_and_live_ones_stay(
         live.kill()
         killed.kill()
         live.wait()
+
+
+def test_a_folder_being_made_goes_only_when_its_process_is_dead(tmp_path):
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True, check=True)
+    dead, live = int(gone.stdout), os.getppid()   # a pid whose process has ended; one that is running
+    for pid in (dead, live):
+        (tmp_path / f".{pid}-x").mkdir()   # no lock yet: the name alone tells its process
+    assert remove_stale(tmp_path) == 1
+    assert [p.name for p in tmp_path.iterdir()] == [f".{live}-x"]

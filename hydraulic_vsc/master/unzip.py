@@ -5,8 +5,8 @@ Every process unzips under one folder, <system temp>/hydraulic-vsc-<uid>/<pid>-X
 and holds an flock on the folder's LOCK file for as long as it lives; it removes the folder when it exits.
 A process killed outright cannot, so each process, at its first unzip, removes the session folders whose
 lock is free: the kernel drops a dead process's locks (SIGKILL included), while a live one's, another test
-session's or sweep's, stays held. A folder without its lock file yet (its process is just making it) goes
-only when no process has the pid in its name. Nothing is judged by age.
+session's or sweep's, stays held. A folder still being made (a hidden name, .<pid>-XXXX, until its lock is
+taken) goes only when no process has the pid in its name. Nothing is judged by age.
 """
 import atexit
 import os
@@ -60,12 +60,16 @@ def session_folder():
         try:
             base.mkdir(mode=0o700, exist_ok=True)
             remove_stale(base)
-            folder = Path(tempfile.mkdtemp(prefix=f"{pid}-", dir=base))
-            fd = os.open(folder / LOCK, os.O_CREAT | os.O_RDWR, 0o600)
+            # made under a hidden name and locked before it gets its own, so that no cleaner ever finds
+            # it with its lock free
+            hidden = Path(tempfile.mkdtemp(prefix=f".{pid}-", dir=base))
+            fd = os.open(hidden / LOCK, os.O_CREAT | os.O_RDWR, 0o600)
+            if fcntl is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX)   # a new file: no one else holds it
+            folder = hidden.with_name(hidden.name[1:])
+            os.rename(hidden, folder)
         except OSError as e:
             raise CosimError(f"cannot make a temporary folder under {base}: {e.strerror}") from None
-        if fcntl is not None:
-            fcntl.flock(fd, fcntl.LOCK_EX)   # a new file: no one else holds it
         _SESSION.clear()
         _SESSION[pid] = (folder, fd)
         atexit.register(_remove_own, pid)
@@ -83,10 +87,11 @@ def remove_stale(base):
     """Remove the session folders under `base` whose process is dead; return how many went."""
     removed = 0
     for entry in os.scandir(base):
-        pid = entry.name.partition("-")[0]
+        pid = entry.name.lstrip(".").partition("-")[0]
         if not entry.is_dir(follow_symlinks=False) or not pid.isdigit() or int(pid) == os.getpid():
             continue
-        held = _owner_dead(Path(entry.path), int(pid))
+        being_made = entry.name.startswith(".")   # its process had not locked it yet
+        held = (None if _alive(int(pid)) else -1) if being_made else _owner_dead(Path(entry.path), int(pid))
         if held is not None:
             shutil.rmtree(entry.path, ignore_errors=True)
             removed += 1
@@ -97,8 +102,7 @@ def remove_stale(base):
 
 def _owner_dead(folder, pid):
     """None if the process that made `folder` may be alive; else the descriptor of its lock file, locked
-    here so that no other cleaner races for the folder (-1 if it has no lock file yet and no process has
-    its pid)."""
+    here so that no other cleaner races for the folder (-1 if it has none and no process has its pid)."""
     try:
         fd = os.open(folder / LOCK, os.O_RDWR)
     except FileNotFoundError:

@@ -141,7 +141,7 @@ def plants_alone(plants, repeat=5):
     return best_us
 
 
-def sweep_scaling(build_dir, out, runs=12, repeat=3):
+def sweep_scaling(build_dir, out, runs=24, repeat=2):
     """{worker processes: wall [s]} of `runs` runs of the 4 s design-constant sweep, one worker against all
     cores: the best of `repeat` sweeps each, in turns, on pools whose workers have started and run (a long
     sweep's steady state: a worker's start and first run, about 0.5 s, is paid once a sweep)."""
@@ -215,7 +215,7 @@ def run(build_dir="build", runs=1000):
               f"  its kernel: {kernel.partition('plant kernel ')[2] or 'Python'}; the same FMU with the Python "
               f"kernel {python_alone:.0f} us per step (compiled / Python {ours_alone / python_alone:.2f})", ""]
     one, most = scaling[1], scaling[max(scaling)]
-    lines += [f"sweep of 12 runs of 4 s (design-constant), workers started, best of 3: {one:.2f} s with 1 worker, "
+    lines += [f"sweep of 24 runs of 4 s (design-constant), workers started, best of 2: {one:.2f} s with 1 worker, "
               f"{most:.2f} s with {max(scaling)}: speed-up {one / most:.2f} on {max(scaling)} cores (target 1.9)", ""]
     for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
                      (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):

@@ -19,7 +19,7 @@ from .errors import CosimError
 
 try:
     import fcntl
-except ImportError:   # not POSIX: the pid in the folder's name is the only sign of life
+except ImportError:   # not POSIX: no lock and no pid check, so no folder is ever taken for dead
     fcntl = None
 
 LOCK = "LOCK"
@@ -121,6 +121,8 @@ def _owner_dead(folder, pid):
 
 
 def _alive(pid):
+    if os.name != "posix":   # Windows' os.kill(pid, 0) would end the process: count it as alive
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

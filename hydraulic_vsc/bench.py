@@ -13,7 +13,7 @@ import numpy as np
 from .controller import ControllerParameters, control
 from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
-from . import api, build as builder, yardstick
+from . import api, build as builder, endurance, yardstick
 from .analysis import accuracy
 from .master import FMU, CoSimulation
 
@@ -128,47 +128,75 @@ def integrators(h=0.003, span=0.6):
     return rows
 
 
-def plant_only(plant, names=None):
-    """us per exchange step of a system of the plant alone, driven by a sine command (no controller)."""
+def plants_alone(plants, repeat=5):
+    """{label: us per exchange step} of each plant alone in the master, driven by a sine command (no
+    controller), for plants {label: (path, name map)}; the runs take turns and each keeps its best, so that
+    the machine's load falls on all alike."""
     signals = {"plant.u": {"type": "sine", "amplitude": 0.5, "frequency": 3.0}}
-    runs = [CoSimulation({"plant": plant}, [], signals, {}, names=names).run(0.003, SPAN) for _ in range(3)]
-    return min(r.loop_s for r in runs) / (len(runs[0].time) - 1) * 1e6
+    best_us = {label: math.inf for label in plants}
+    for _ in range(repeat):
+        for label, (path, names) in plants.items():
+            res = CoSimulation({"plant": path}, [], signals, {}, names=names).run(0.003, SPAN)
+            best_us[label] = min(best_us[label], res.loop_s / (len(res.time) - 1) * 1e6)
+    return best_us
 
 
-def sweep_scaling(build_dir, out):
-    """{worker processes: wall [s]} of 8 runs of the 4 s design-constant sweep, one worker against all cores."""
+def sweep_scaling(build_dir, out, runs=24, repeat=2):
+    """{worker processes: wall [s]} of `runs` runs of the 4 s design-constant sweep, one worker against all
+    cores: the best of `repeat` sweeps each, in turns, on pools whose workers have started and run (a long
+    sweep's steady state: a worker's start and first run, about 0.5 s, is paid once a sweep)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     from . import sweep
-    vary = {"controller.K_sigma": [500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0]}
-    walls = {}
-    for workers in sorted({1, os.cpu_count() or 1}):
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            t = time.perf_counter()
-            sweep.run("design-constant", vary=vary, out_dir=Path(out) / f"w{workers}", build_dir=build_dir,
-                      executor=pool)
-            walls[workers] = time.perf_counter() - t
+    gains = [500.0 + 250.0 * k for k in range(runs)]
+    counts = sorted({1, os.cpu_count() or 1})
+    pools = {n: ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) for n in counts}
+    walls = {n: math.inf for n in counts}
+    try:
+        for n, pool in pools.items():   # enough runs that every worker, however late it starts, gets some
+            sweep.run("design-constant", vary={"controller.K_sigma": (gains * n)[:6 * n]},
+                      out_dir=Path(out) / "warm", build_dir=build_dir, executor=pool)
+        for _ in range(repeat):
+            for n, pool in pools.items():
+                t = time.perf_counter()
+                sweep.run("design-constant", vary={"controller.K_sigma": gains}, out_dir=Path(out) / f"w{n}",
+                          build_dir=build_dir, executor=pool)
+                walls[n] = min(walls[n], time.perf_counter() - t)
+    finally:
+        for pool in pools.values():
+            pool.shutdown()
     return walls
 
 
-def run(build_dir="build"):
-    """Measure everything and return the report's lines."""
+def run(build_dir="build", runs=1000):
+    """Measure everything and return the report's lines; `runs`: the count of the endurance figures."""
     builder.ensure_built(build_dir)
     lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
     with tempfile.TemporaryDirectory() as tmp:
         whole = whole_process(build_dir, Path(tmp) / "r.csv")
+        imports, top, unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
         loop, n, res = loop_per_step(build_dir)
         isolated, _, _ = loop_per_step(build_dir, isolate=True)
         calls = fmi_call_costs(build_dir)
-        plant_us, law_us = module_costs(res["plant.u"][:-1])
-        ours_alone = plant_only(builder.fmu_path("HydraulicActuator", build_dir))
-        c_alone = plant_only(c_plant, names={"plant": {"u": "valve_cmd"}})
+        costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
+        plant_us, law_us = min(c[0] for c in costs), min(c[1] for c in costs)
+        ours = builder.fmu_path("HydraulicActuator", build_dir)
+        kernel = FMU(ours, "plant").md.generationTool
+        alone = plants_alone({"ours": (ours, None), "C": (c_plant, {"plant": {"u": "valve_cmd"}}),
+                              "python": (builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False),
+                                         None)})
+        ours_alone, c_alone, python_alone = alone["ours"], alone["C"], alone["python"]
         scaling = sweep_scaling(build_dir, tmp)
+        many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
+        worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
     per_step = loop / n * 1e6
     lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
-              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 50x), "
+              f"  its imports (python -X importtime): {imports:.2f} s, numpy {top.get('numpy', 0):.2f} s, fmpy "
+              f"{top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
+              f"{', '.join(unwanted) or 'none'}",
+              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 70x), "
               f"{per_step:.0f} us per exchange step",
               f"stepping loop with --isolate (each FMU in a worker process): {isolated:.3f} s, "
               f"{(isolated - loop) / n * 1e6:.0f} us more per exchange step", ""]
@@ -183,12 +211,29 @@ def run(build_dir="build"):
               f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
     lines += ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
               f"  project's plant FMU {ours_alone:.0f} us per step, C plant FMU {c_alone:.0f} us per step: "
-              f"ratio {ours_alone / c_alone:.1f} (target <= 2)", ""]
-    one, many = scaling[1], scaling[max(scaling)]
-    lines += [f"sweep of 8 runs of 4 s (design-constant): {one:.1f} s with 1 worker process, {many:.1f} s with "
-              f"{max(scaling)}: speed-up {one / many:.2f} on {max(scaling)} cores", ""]
-    lines += ["integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
+              f"ratio {ours_alone / c_alone:.2f} (target <= 1.0)",
+              f"  its kernel: {kernel.partition('plant kernel ')[2] or 'Python'}; the same FMU with the Python "
+              f"kernel {python_alone:.0f} us per step (compiled / Python {ours_alone / python_alone:.2f})", ""]
+    one, most = scaling[1], scaling[max(scaling)]
+    lines += [f"sweep of 24 runs of 4 s (design-constant), workers started, best of 2: {one:.2f} s with 1 worker, "
+              f"{most:.2f} s with {max(scaling)}: speed-up {one / most:.2f} on {max(scaling)} cores (target 1.9)", ""]
+    for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
+                     (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):
+        lines += [f"{label}:",
+                  f"  first {m['block']} runs {m['first_s'] * 1e3:.2f} ms CPU a run (median), last {m['block']} "
+                  f"{m['last_s'] * 1e3:.2f} ms: {m['last_s'] / m['first_s']:.3f}x (target within 10 %)",
+                  f"  RSS {m['growth_mb']:+.1f} MB ({m['growth_mb'] * 1e3 / m['runs']:.1f} kB a run), sys.path "
+                  f"{m['sys_path'][0]} -> {m['sys_path'][1]} entries, sys.modules {m['sys_modules'][0]} -> "
+                  f"{m['sys_modules'][1]}"]
+    lines += ["", "integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
               "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
     for name, err, us in integrators():
         lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
+    lines += ["", "the issue's table, as measured above:",
+              f"  whole run process             {SPAN / whole:6.1f}x real time        target >= 20x",
+              f"  stepping loop alone           {SPAN / loop:6.1f}x real time        target >= 70x",
+              f"  plant FMU / C plant FMU       {ours_alone / c_alone:6.2f}                    target <= 1.0",
+              f"  last / first of {runs} runs  {many['last_s'] / many['first_s']:6.3f}, RSS "
+              f"{many['growth_mb']:+.1f} MB     target within 10 %, flat",
+              f"  sweep speed-up, {max(scaling)} cores       {one / most:6.2f}                    target >= 1.9"]
     return lines

@@ -11,8 +11,9 @@ import sys
 import time
 from pathlib import Path
 
-from . import api, build as builder, sweep
-from .analysis import metrics, plots, targets
+# only what `run` needs: sweep, plots (matplotlib), report (scipy), ssp come with their commands
+from . import api, build as builder
+from .analysis import metrics, targets
 from .files import atomic_open
 from .master import COUPLINGS, CosimError, Interrupted, RunFailed, request_stop
 from .scenario import BASELINE
@@ -182,6 +183,9 @@ def parser():
     bn = sub.add_parser("bench", help="measure a run's cost, where an exchange step's time goes, the plant "
                                        "against a C plant FMU, and integrator designs (about a minute)")
     bn.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
+    bn.add_argument("--runs", type=int, default=1000,
+                    help="consecutive runs in one process, and runs of a sweep in one worker, to time and weigh "
+                         "(default 1000; 10000 for the figure of a night's Monte Carlo study)")
 
     x = sub.add_parser("export-ssp", help="write a scenario and its FMUs as an SSP 1.0 archive")
     _system_options(x)
@@ -237,6 +241,7 @@ def cmd_run(args):
             json.dump(values, f, indent=2)
             f.write("\n")
     if args.plot:
+        from .analysis import plots
         plots.components(results, args.plot, title=args.scenario or BASELINE)
     print(summary(results, args, elapsed, values))
 
@@ -282,6 +287,7 @@ def dask_client(address):
 
 
 def cmd_sweep(args):
+    from . import sweep
     client = dask_client(args.dask) if args.dask else None
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **_system(args), sample=args.sample or 0,
@@ -302,6 +308,8 @@ def cmd_sweep(args):
 
 
 def cmd_plot(args):
+    from . import sweep
+    from .analysis import plots
     inputs = [Path(p) for p in args.inputs]
     if len(inputs) == 1 and (inputs[0].is_dir() or inputs[0].name == sweep.TABLE):
         table = inputs[0] / sweep.TABLE if inputs[0].is_dir() else inputs[0]
@@ -319,7 +327,9 @@ def cmd_plot(args):
 
 def cmd_bench(args):
     from . import bench
-    print("\n".join(bench.run(args.build_dir)))
+    if args.runs < 10:
+        raise CosimError(f"--runs must be at least 10 (got {args.runs})")
+    print("\n".join(bench.run(args.build_dir, args.runs)))
 
 
 def cmd_export_ssp(args):

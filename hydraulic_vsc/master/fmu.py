@@ -3,7 +3,7 @@ import zipfile
 from ctypes import byref
 from pathlib import Path
 
-from . import typed
+from . import pythonfmu_hygiene as imports, typed
 from .errors import CosimError
 from .unzip import unzip_to_temp
 
@@ -107,6 +107,7 @@ class FMU:
         self._slave = None
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance
         self._unzipped = None
+        self._imports = None   # what pythonfmu_hygiene.left returned, until free
 
     def variable(self, name, causality=None):
         """The model variable `name`, checked to exist (and to have one of the given causalities)."""
@@ -160,6 +161,7 @@ class FMU:
         self._tolerance = tolerance if tolerance is not None else self.default_tolerance
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
+        token = imports.entering(self._unzipped)
         try:
             if self.fmi3:
                 from fmpy.fmi3 import FMU3Slave
@@ -174,6 +176,8 @@ class FMU:
         except Exception as e:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
+        finally:
+            self._imports = imports.left(token, self._slave is not None)
         if not self.fmi3:
             self.call("setupExperiment", tolerance=self._tolerance, startTime=start_time, stopTime=stop_time,
                       time=start_time)
@@ -273,4 +277,6 @@ class FMU:
                 self._slave = None
         if _INSTANCES.get(self.instance) is self:
             del _INSTANCES[self.instance]
+        imports.released(self._imports)
+        self._imports = None
         self._unzipped = None   # the folder stays for the next instance of this FMU (see _extracted)

@@ -106,6 +106,20 @@ def _children(pid):
     return kids
 
 
+def _workers_of(master):
+    """The worker processes of a running CLI process, once it has started them; fails with what the CLI said
+    if it ends first."""
+    deadline = time.monotonic() + 60
+    while not _children(master.pid) and master.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = _children(master.pid)
+    if not workers:
+        master.kill()
+        _, err = master.communicate()
+        raise AssertionError(f"the worker never started (exit {master.returncode}): {err!r}")
+    return workers
+
+
 def _alive(pid):
     """Running, or sleeping: not gone and not a zombie."""
     try:
@@ -118,11 +132,7 @@ def _alive(pid):
 def test_worker_dies_with_its_master_even_when_hung(tmp_path, faulty):
     master = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(scenario(tmp_path, faulty, 5)),
                                "--isolate", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while not _children(master.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    workers = _children(master.pid)
-    assert workers, "the worker never started"
+    workers = _workers_of(master)
     time.sleep(1.0)   # let it reach the hang
     master.kill()
     master.wait()
@@ -137,10 +147,7 @@ def test_a_second_sigterm_ends_a_run_whose_isolated_fmu_hangs(tmp_path, faulty):
     wait: the rows so far are written, marked incomplete, and the hung worker is killed, not left behind."""
     master = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "run", str(scenario(tmp_path, faulty, 5)),
                                "--isolate", "--out", "r.csv"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not _children(master.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    workers = _children(master.pid)
+    workers = _workers_of(master)
     time.sleep(1.0)   # let it reach the hang
     master.send_signal(signal.SIGTERM)
     time.sleep(0.5)

@@ -12,12 +12,18 @@ so scaling r by g = 1 + (1 - lambda_v) k_h / k_e (k_e the controller's nominal v
 T = lambda_v (k_h / k_e) d / g ~ lambda_v d / (1 - lambda_v): 9 ms instead of 8.1 s at lambda_v = 0.2.
 
 The rate demand is r = -gamma(sigma) - K_s s on the integral sliding variable s = sigma + z, z integrating
-gamma(sigma): s = 0 is the ideal motion sigma' = -gamma(sigma) itself, so there is no reaching phase, and
-K_s s corrects what the plant's gain (k_e, beta, the valve) does to it. s starts at 0; z takes every change
-of F_d, so s does not jump with the reference (after a step from rest s = 0 again) and keeps its memory of a
-disturbance. While u is saturated z is not integrated (no wind-up). r is low-passed (time constant T_f) before the
-valve: the scaled demand has gain g ~ 180 and would otherwise excite the 188 Hz hydraulic mode.
+gamma(sigma) and taking every change of F_d. For a piecewise-constant F_d, s = 0 is the ideal motion
+sigma' = -gamma(sigma) itself, so there is no reaching phase, and K_s s corrects what the plant's gain (k_e, beta,
+the valve) does to it. s starts at 0; after a step from rest s = 0 again, and s keeps its memory of a disturbance.
+Because z absorbs every change of F_d, a ramp of F_d at R N/s is followed by gamma(sigma) alone: within the
+boundary layer sigma settles at -R phi / K_sigma (no integral action on a ramp; README). Wind-up: while u is
+saturated z is not integrated, and |s| is kept within s_max, the plant-gain correction the structure is designed
+for, since a limit the controller cannot see (a spool travel stop, a supply drop) would otherwise let s grow
+without bound. r is low-passed (time constant T_f) before the valve: the scaled demand has gain g ~ 180 and would
+otherwise excite the hydraulic mode.
 """
+from typing import NamedTuple
+
 from .law import Command, gamma, xi
 from .parameters import ControllerParameters
 
@@ -32,11 +38,18 @@ def rate_scale(p: ControllerParameters) -> float:
     return 1.0 + (1.0 - p.lambda_v) * hydraulic_stiffness(p) / p.k_e
 
 
+class _Sample(NamedTuple):
+    command: Command
+    s: float            # the integral sliding variable at this sample, after the |s| <= s_max clamp [N]
+    r_f: float          # the low-passed rate demand [N/s]
+    saturated: bool     # |u_c + u_n| > u_max
+
+
 class IntegralSlidingMode:
     """The structure's memory: z of s = sigma + z, the filtered rate demand, the last reference and step.
 
-    command() is a function of the inputs and this memory (the FMU may ask for it several times a sample);
-    advance(h) closes the sample last commanded, before the step of length h [s] is taken.
+    command(...) is a function of the inputs and this memory and changes nothing (the FMU may ask for it several
+    times a sample); advance(h, ...) takes the sample's inputs into the memory, over the step h [s] that follows.
     """
 
     def __init__(self, params: ControllerParameters):
@@ -45,13 +58,13 @@ class IntegralSlidingMode:
         self.r_f = None          # the low-passed rate demand [N/s] at the last sample
         self.F_d = None          # the reference at the last sample [N]
         self.h = 0.0             # the step since the last sample [s]
-        self.last = None         # (sigma, s, r_f, F_d, saturated) of the last command, for advance()
 
-    def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
+    def _evaluate(self, F, F_d, v, p_i, p_o, a):
         p = self.p
         sigma = F - F_d
-        z = -sigma if self.z is None else self.z + (F_d - self.F_d)
-        s = sigma + z
+        s = 0.0 if self.z is None else sigma + self.z + (F_d - self.F_d)
+        if p.s_max > 0.0:
+            s = min(max(s, -p.s_max), p.s_max)
         r = -gamma(p, sigma) - p.K_s * s
         lag = p.T_f + self.h
         r_f = r if self.r_f is None or lag == 0.0 else (p.T_f * self.r_f + self.h * r) / lag   # backward Euler
@@ -60,13 +73,19 @@ class IntegralSlidingMode:
         k = p.k_sp * xi(p, p_i, p_o, extending=velocity + rate >= 0.0)
         u_c, u_n = velocity / k, rate / k
         u = min(max(u_c + u_n, -p.u_max), p.u_max)
-        self.last = (sigma, s, r_f, F_d, abs(u_c + u_n) > p.u_max)
-        return Command(u, u_c, u_n, sigma, k / p.k_sp)
+        return _Sample(Command(u, u_c, u_n, sigma, k / p.k_sp), s, r_f, abs(u_c + u_n) > p.u_max)
 
-    def advance(self, h: float) -> None:
-        """The sample last commanded is over: integrate z over the step h and keep the filter's state."""
-        sigma, s, r_f, F_d, saturated = self.last
+    def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
+        """u from the measured F [N], the reference F_d [N], v [m/s], p_i, p_o [Pa] and the acceleration estimate
+        a [m/s2] of the T_lead option; the memory is not changed."""
+        return self._evaluate(F, F_d, v, p_i, p_o, a).command
+
+    def advance(self, h: float, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> None:
+        """Close the sample of these inputs (those command() was given at t_k): integrate z over the step h [s]
+        that follows and keep the filter's state and the reference. This is what changes the memory."""
+        sigma = F - F_d
+        sample = self._evaluate(F, F_d, v, p_i, p_o, a)
         # saturated: z is not integrated (conditional integration), so s does not wind up on a demand the
-        # valve cannot meet
-        self.z = s - sigma if saturated else s - sigma + h * gamma(self.p, sigma)
-        self.r_f, self.F_d, self.h = r_f, F_d, h
+        # valve cannot meet; s was clamped to s_max above, so z is reset to match (back-calculation)
+        self.z = sample.s - sigma + (0.0 if sample.saturated else h * gamma(self.p, sigma))
+        self.r_f, self.F_d, self.h = sample.r_f, F_d, h

@@ -59,6 +59,9 @@ class ControllerParameters:
                     "(0: none)", min=0.0)
     k_e: float = _p(75e3, "N/m", "structure 2: the controller's nominal environment stiffness (Table 1), "
                     "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e", min=0.0, positive=True)
+    s_max: float = _p(250.0, "N", "structure 2: bound on |s| (0: none; 250 N covers k_e x0.4 .. x2.5 of the plant), so the correction K_s s stays within "
+                      "K_s s_max against a limit the controller cannot see (a spool travel stop); z is reset to "
+                      "match (back-calculation)", min=0.0)
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""

@@ -62,7 +62,7 @@ class VSCForceController(DescribedSlave):
         self._command = None
 
     def do_step(self, current_time, step_size):
-        self.command   # the sample at current_time, which the law's memory takes in
-        self.law.advance(step_size)
-        self._command = None   # the next command depends on this sample (T_lead, structure 2)
+        # the law's memory takes in the sample at current_time; the next command depends on it (T_lead, structure 2)
+        self.law.advance(step_size, self.F, self.F_d, self.v, self.p_i, self.p_o)
+        self._command = None
         return True

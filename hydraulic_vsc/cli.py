@@ -258,7 +258,7 @@ def summary(results, args, elapsed, values):
     if values:
         lines.append("metrics (after the reference step): " + ", ".join(
             f"{k} {'-' if v is None else f'{v:.4g}'}" for k, v in values.items()))
-        lines += targets.summary_lines(values, args.scenario)
+        lines += targets.summary_lines(values, args.scenario, results[metrics.SIGNALS['F_d']])
     return "\n".join(lines)
 
 

@@ -31,13 +31,14 @@ def test_the_law_by_hand_over_three_samples():
     assert c.u_c == pytest.approx(0.2 * 2 * A * A * 0.01 / (KSP * xi_ext), rel=1e-12)
     assert c.u_n == pytest.approx(V / BETA * g * r / (KSP * xi_ext), rel=1e-12)
     assert c.u == pytest.approx(c.u_c + c.u_n, rel=1e-15)
-    law.advance(0.003)                               # z = 800 + 0.003 * (-2100) = 793.7
+    assert law.z is None                             # command() leaves the memory alone
+    law.advance(0.003, F=200.0, F_d=1000.0, v=0.01, p_i=10e6, p_o=8e6)   # z = 800 + 0.003 * (-2100) = 793.7
 
     c = law.command(F=210.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
     s = -790.0 + 793.7
     r_f = (0.008 * 2100.0 + 0.003 * (2100.0 - 15.0 * s)) / 0.011
     assert c.u_c == 0.0 and c.u_n == pytest.approx(V / BETA * g * r_f / (KSP * xi_ext), rel=1e-9)
-    law.advance(0.003)                               # z = 793.7 - 6.3
+    law.advance(0.003, F=210.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)    # z = 793.7 - 6.3
 
     c = law.command(F=220.0, F_d=1200.0, v=0.0, p_i=10e6, p_o=8e6)   # a new step: z moves with F_d
     s2 = -980.0 + (787.4 + 200.0)
@@ -50,8 +51,21 @@ def test_the_integral_is_held_while_the_command_saturates():
     law = IntegralSlidingMode(p)
     c = law.command(F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
     assert c.u == 1e-3
-    law.advance(0.003)
+    law.advance(0.003, F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
     assert law.z == 1000.0                           # not 1000 - 0.003 * 2100
+
+
+def test_s_is_clamped_to_s_max_and_z_follows():
+    """A plant that does not follow (F stays at 0): z winds s towards -s_max and no further; K_s s stays within
+    K_s s_max (z reset to s_max - sigma after each sample)."""
+    p = ControllerParameters(**{**DESIGN, "s_max": 100.0, "u_max": 1e9})
+    law = IntegralSlidingMode(p)
+    for _ in range(200):                             # 0.6 s at 2100 N/s would take s to -1260 N
+        law.advance(0.003, F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
+    assert law.z == pytest.approx(1000.0 - 100.0 - 0.003 * 2100.0, rel=1e-12)
+    c = law.command(F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
+    g = 1 + 0.8 * (2 * A * A * BETA / V) / 75e3
+    assert c.u_n * KSP * c.xi / (V / BETA * g) == pytest.approx(2100.0 + 15.0 * 100.0, rel=1e-9)
 
 
 def direct_loop(h, stop, steps, controller, valve_dynamics=True, jacobi=False):
@@ -68,7 +82,7 @@ def direct_loop(h, stop, steps, controller, valve_dynamics=True, jacobi=False):
         c = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"])
         F.append(o["F"])
         plant.set_command(held if jacobi else c.u)
-        law.advance(h)
+        law.advance(h, o["F"], F_d, o["v"], o["p_i"], o["p_o"])
         held = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"]).u
         plant.advance(h)
     return np.array(F)
@@ -105,14 +119,14 @@ def test_default_structure_ignores_the_new_parameters(fmu_dir):
     """eq (22) (structure 1, the default) gives the same numbers bit for bit whatever structure 2's values."""
     a = api.run(stop_time=5.5, build_dir=fmu_dir)
     b = api.run(stop_time=5.5, set={"controller.K_s": 3.0, "controller.lambda_v": 0.7, "controller.T_f": 0.1,
-                                    "controller.k_e": 1e5}, build_dir=fmu_dir)
+                                    "controller.k_e": 1e5, "controller.s_max": 7.0}, build_dir=fmu_dir)
     assert all(np.array_equal(a[n], b[n]) for n in a.columns)
 
 
 @pytest.mark.parametrize("kwargs,name", [
     ({"structure": 3}, "structure"), ({"structure": 0}, "structure"), ({"lambda_v": 1.5}, "lambda_v"),
     ({"lambda_v": -0.1}, "lambda_v"), ({"T_f": -1e-3}, "T_f"), ({"k_e": 0.0}, "k_e"), ({"K_s": -1.0}, "K_s"),
-    ({"K_s": math.inf}, "K_s"), ({"structure": 2, "gain_form": 2}, "gain_form"),
+    ({"K_s": math.inf}, "K_s"), ({"s_max": -1.0}, "s_max"), ({"structure": 2, "gain_form": 2}, "gain_form"),
 ])
 def test_invalid_parameters(kwargs, name):
     with pytest.raises(ValueError, match=name):

@@ -161,9 +161,10 @@ def between_samples(controller, stop=3.0, h=0.003, n=30):
     plant, law, F = HydraulicActuator(PlantParameters(), valve_dynamics=False), \
         ForceController(ControllerParameters(**controller)), []
     for k in range(int(round(stop / h))):
-        o = plant.outputs
-        plant.set_command(law.command(o["F"], 1000.0 if k * h >= 0.5 else 0.0, o["v"], o["p_i"], o["p_o"]).u)
-        law.advance(h)
+        o, F_d = plant.outputs, 1000.0 if k * h >= 0.5 else 0.0
+        sample = (o["F"], F_d, o["v"], o["p_i"], o["p_o"])
+        plant.set_command(law.command(*sample).u)
+        law.advance(h, *sample)
         for _ in range(n):
             plant.advance(h / n)
             F.append(plant.outputs["F"])

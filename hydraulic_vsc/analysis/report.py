@@ -14,7 +14,7 @@ from ..controller import reaching_time
 from ..plant import PlantParameters
 
 from ..files import atomic_open
-from . import beyond, delay_model, plots
+from . import beyond, delay_model, plots, targets
 from .metrics import step_index
 from .report_faults import FAULTS, fault_section  # noqa: F401 (FAULTS: the fault tests' list)
 from .report_figures import CHATTER_FLOOR, figures_section
@@ -23,9 +23,7 @@ from .report_figures import (CHATTER_RISES, NOT_COMPARABLE, NOT_REPRODUCED, REPR
                              compare, first, last, near, trend)
 from .reporting import LAWS, SHORT, Runner, controller_of, fmt, step_size, table
 
-TARGETS = {"reaching_time_s": 0.65, "overshoot_pct": 10.0, "steady_state_error_N": 10.0, "chattering_rms_N": 5.0}
-TARGET_TEXT = ("reaching time <= 0.65 s (the paper's 'about 0.5 s'), overshoot < 10 %, steady-state error < 10 N, "
-               "chattering RMS < 5 N (the paper's 'without chattering')")
+TARGETS = targets.TARGETS     # the project's one definition (hydraulic_vsc.analysis.targets)
 
 
 # --- 1. the theory check ---------------------------------------------------------------------------------
@@ -73,13 +71,13 @@ def violations(row):
     """[(metric, value)] of the targets a run misses; a run that never reaches misses the reaching target."""
     if row["status"] != "ok":
         return [("run", row["status"])]
-    return [(m, row.get(m)) for m, limit in TARGETS.items() if row.get(m) is None or row[m] > limit]
+    return [(m, row.get(m)) for m in targets.missed(row)]
 
 
 def badness(row):
     """Sort key: fewest missed targets, then the least total excess over them."""
     missed = violations(row)
-    excess = sum(10.0 if v is None or isinstance(v, str) else v / TARGETS[m] - 1 for m, v in missed)
+    excess = sum(targets.excess(m, v) if m in TARGETS else 10.0 for m, v in missed)
     return len(missed), excess
 
 
@@ -107,7 +105,7 @@ def gains_text(p, law):
 
 def design_section(run, facts):
     out = ["## 3. The design targets at the paper's 3 ms step",
-           f"Targets: {TARGET_TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets "
+           f"Targets (`hydraulic_vsc.analysis.targets`, the same as the run summary's and section 9's): {targets.TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets "
            "missed, then the least excess over them). Design model: static valve, 4 s runs; rig model: valve lag "
            "35 ms, 20 s runs; F_d steps by 1000 N at 0.5 s. The full sweeps follow the summary.", ""]
     summary, full = [], []

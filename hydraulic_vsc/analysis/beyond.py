@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import api, sweep
-from ..controller import ControllerParameters, ForceController, hydraulic_stiffness, rate_scale
-from ..plant import HydraulicActuator, PlantParameters
-from . import delay_model, metrics, plots, targets
+from ..controller import hydraulic_stiffness, rate_scale
+from ..plant import PlantParameters
+from . import delay_model, metrics, plots, ringing, targets
+from .beyond_loop import between_samples, loop
 from .report_faults import FAULTS
 from .reporting import SHORT, controller_of, fmt, table
 
@@ -46,31 +47,18 @@ def verdict(row):
     return "meets all" if not lost else "misses " + ", ".join(SHORT[m] for m in lost)
 
 
-def loop(p, k_e, tau, h):
-    """(crossover [rad/s], phase margin [deg]) of structure 2's linear loop within the layer on the rig.
-
-    The load moves as v = F'/Z with Z = k_e + d s + m_a s^2 (the spring, damper and mass; k_e alone at low
-    frequency), and the valve's flow is late by D = exp(-s h/2)/(1 + tau s): F' = D (lambda_v (k_h/Z) F' + g r)
-    - (k_h/Z) F', so F'/r = D g / (1 + (k_h/Z)(1 - lambda_v D)); within the layer r = -(K_sigma/phi + K_s) sigma
-    - (K_sigma/phi) K_s (integral of sigma), low-passed by T_f. Linear: the orifices at mid pressure."""
-    g, a = rate_scale(p), p.K_sigma / p.phi
-    s = 1j * np.logspace(-1, 3.5, 4000)
-    D = np.exp(-s * h / 2) / (1 + tau * s)
-    k = hydraulic_stiffness(p) / (k_e + NOMINAL.d * s + NOMINAL.m_a * s * s)   # the load's impedance, not k_e
-    L = D * g / (1 + k * (1 - p.lambda_v * D)) * (a + p.K_s + a * p.K_s / s) / (s * (1 + p.T_f * s))
-    i = np.flatnonzero(np.abs(L) >= 1.0)[-1]
-    phase = np.degrees(np.unwrap(np.angle(L)))    # from -180 deg at low frequency (two integrators)
-    return float(s[i].imag), float(180.0 + phase[i])
-
-
 def design_text(p, h):
     k_h = hydraulic_stiffness(p)
     d = delay_model.delay(h, NOMINAL.tau, "gauss-seidel", True)
     T22, g = delay_model.effective_lag(k_h, NOMINAL.k_e, d), rate_scale(p)
     T2 = p.lambda_v * k_h * d / (NOMINAL.k_e * g)
     c = p.lambda_v * k_h * h / 2      # the velocity term h/2 late on the design model: a damper on the mode
-    zeta22 = NOMINAL.d / (2 * math.sqrt((k_h + NOMINAL.k_e) * NOMINAL.m_a))
-    zeta2 = (c + NOMINAL.d) / (2 * math.sqrt(((1 - p.lambda_v) * k_h + NOMINAL.k_e) * NOMINAL.m_a))
+    # one model for both: the velocity term, kept at lambda_v and h/2 late, cancels lambda_v k_h of the mode's
+    # stiffness k_h + k_e and leaves the damper c; lambda_v = 0 is the plant's own mode
+    stiff0, stiff2 = k_h + NOMINAL.k_e, (1 - p.lambda_v) * k_h + NOMINAL.k_e
+    zeta0 = NOMINAL.d / (2 * math.sqrt(stiff0 * NOMINAL.m_a))
+    zeta2 = (c + NOMINAL.d) / (2 * math.sqrt(stiff2 * NOMINAL.m_a))
+    f0, f2 = (math.sqrt(k / NOMINAL.m_a) / (2 * math.pi) for k in (stiff0, stiff2))
     margins = [(f"k_e x{f:g}", *loop(p, f * NOMINAL.k_e, NOMINAL.tau, h)) for f in (0.5, 1.0, 2.0)]
     margins += [(f"k_e x2 with {name} = {fmt(value)}", *loop(dataclasses.replace(p, **{name: value}), 2 * NOMINAL.k_e,
                                                              NOMINAL.tau, h))
@@ -103,10 +91,14 @@ def design_text(p, h):
         "would excite the mode.",
         "",
         "Why lambda_v is not 0: on the design model (no valve lag to filter the mode) the velocity term, h/2 late, "
-        f"is a damper on the {math.sqrt((k_h + NOMINAL.k_e) / NOMINAL.m_a) / (2 * math.pi):.0f} Hz hydraulic mode: "
-        f"it leaves lambda_v k_h (h/2) v = {fmt(c)} N.s/m v uncancelled, which with the plant's d = {fmt(NOMINAL.d)} "
-        f"N.s/m raises the mode's damping ratio from {zeta22:.3f} to {zeta2:.2f}. The same lateness that makes eq (22) "
-        "slow at full strength damps the mode at a fifth of it. The margins below show both sides: less lambda_v "
+        "is a damper on the hydraulic mode. With lambda_v = 0 the mode is the plant's own, sqrt((k_h + k_e)/m_a) = "
+        f"{f0:.0f} Hz, damped by the plant's d = {fmt(NOMINAL.d)} N.s/m alone: damping ratio {zeta0:.3f}. Keeping "
+        f"lambda_v of the term cancels lambda_v k_h of the mode's stiffness (sqrt(((1 - lambda_v) k_h + k_e)/m_a) = "
+        f"{f2:.0f} Hz) and, h/2 late, leaves lambda_v k_h (h/2) v = {fmt(c)} N.s/m v uncancelled: damping ratio "
+        f"{zeta2:.2f} in the same model. The same lateness that makes eq (22) slow at full strength damps the mode "
+        f"at a fifth of it. This is a continuous model of a mode at the 167 Hz Nyquist frequency of the 3 ms step, "
+        "so it is an argument, not a prediction: the measurement between the samples below (lambda_v = 0 against "
+        f"{p.lambda_v:g}) is what backs it. The margins below show both sides: less lambda_v "
         "or T_f, or a thinner layer (more gain K_sigma/phi), and the design model rings; more of them, and the lag "
         "they add costs the phase margin that a stiffer environment (k_e x2, twice the loop gain) needs.",
         "",
@@ -120,25 +112,60 @@ def design_text(p, h):
         ""]
 
 
+RING = ("undershoot_N", "settling_time_s", "ring_Hz", "ring_zeta")
+RING_HEAD = ("undershoot [N]", "settle 10 N [s]", "ring [Hz]", "ring zeta")
+
+
+def ring_cells(ring):
+    """The RING columns of a table: '-' where there is no ringing to measure ('never' for a settling time)."""
+    return [ring.get(m) if ring.get(m) is not None or m == "settling_time_s" else "-" for m in RING]
+
+
 def case_section(run, figures, facts):
     sc, rows, _ = run(CASES)
-    body, met = [], {}
+    body, met, design = [], {}, None
     for r in rows:
         p = controller_of(sc, r)
         name, case = structure_of(p), case_of(r, sc.coupling)
-        body.append([case, name, *(r.get(m) for m in targets.TARGETS), verdict(r)])
+        ring = ringing.of_results(run.results(CASES, r)) if r["status"] == "ok" else {}
+        body.append([case, name, r.get("reaching_time_s"), r.get("band_time_s"),
+                     *(r.get(m) for m in list(targets.TARGETS)[1:]), *ring_cells(ring), verdict(r)])
         met.setdefault(name, []).append((case, verdict(r) == "meets all"))
+        if p.structure == 2 and case == "design model":
+            design = r
+        if p.structure == 2:
+            facts.setdefault("ringing", {})[case] = ring
     def label(p):
         return f"eq (22), K_sigma = {fmt(p.K_sigma)} N/s" if p.structure == 1 else f"structure 2 ({DESIGN})"
     runs = [(label(controller_of(sc, r)), run.results(CASES, r)) for r in rows if case_of(r, sc.coupling) == "rig"]
     plots.responses(runs, figures / "beyond.png", "The paper's step test on the rig: eq (22) and structure 2")
     facts["beyond"] = {name: cases for name, cases in met.items()}
+    p2 = controller_of(sc, next(r for r in rows if r.get("controller.structure") == 2))
+    bands = [r.get("band_time_s") for r in rows if r.get("controller.structure") == 2 and r["status"] == "ok"
+             and r.get("band_time_s") is not None and verdict(r) == "meets all"]
     return ["### The cases of the issue", "The paper's step test (F_d 0 -> 1000 N at 5 s, 3 ms, 10 s), the "
             "controller keeping its nominal constants while the plant changes (`hydraulic-vsc sweep "
-            f"{CASES}`; `hydraulic-vsc run {DESIGN} --set plant.k_e=150000` runs one). Targets: reaching time "
-            "0.4-0.6 s, overshoot < 10 %, e_ss < 10 N, chatter < 1 N.", "",
-            table(["case", "controller", *(SHORT[m] for m in targets.TARGETS), "verdict"], body), "",
-            "![beyond](figures/beyond.png)", ""]
+            f"{CASES}`; `hydraulic-vsc run {DESIGN} --set plant.k_e=150000` runs one). Targets "
+            f"(`hydraulic_vsc.analysis.targets`): {targets.TEXT}. Beside them, what overshoot and the targets do "
+            "not see (`hydraulic_vsc.analysis.ringing`): the undershoot after F first reaches F_d, the time until "
+            "F stays within 10 N of it, and the ringing's frequency and damping ratio (the mean log decrement of "
+            "its extrema from the largest on).", "",
+            table(["case", "controller", SHORT["reaching_time_s"], SHORT["band_time_s"],
+                   *(SHORT[m] for m in list(targets.TARGETS)[1:]), *RING_HEAD, "verdict"], body), "",
+            "![beyond](figures/beyond.png)", "",
+            "**What T_r means for structure 2.** Within the boundary layer (|sigma| < phi = "
+            f"{fmt(p2.phi)} N) structure 2's ideal motion is sigma' = -(K_sigma/phi) sigma, an exponential approach "
+            f"(time constant phi/K_sigma = {1e3 * p2.phi / p2.K_sigma:.0f} ms) that never crosses sigma = 0. The "
+            "issue's metric, the first crossing of sigma = 0 (kept here as the target, not redefined), is therefore "
+            "made by the loop's lags and by overshoot, not by the reaching law: " +
+            (f"on the design model, the most nearly ideal case, F crosses at {fmt(design.get('reaching_time_s'))} s "
+             f"only by overshooting {fmt(10 * design.get('overshoot_pct'))} N, having been within 5 % of the step "
+             f"since {fmt(design.get('band_time_s'))} s. " if design else "") +
+            f"K_sigma = {fmt(p2.K_sigma)} N/s, 5 % above eq (16)'s 2000 N/s, was chosen to put that crossing in "
+            "0.4-0.6 s: the T_r target is met through an artefact of the lags. The time that says how fast "
+            "structure 2 gets there is the 5 % band time: " +
+            (f"{fmt(min(bands))}-{fmt(max(bands))} s in the cases it meets. " if bands else "") +
+            "A better-damped tuning loses T_r altogether (next sections).", ""]
 
 
 def range_section(run):
@@ -153,25 +180,6 @@ def range_section(run):
             "fails where none (the design model) and 15 ms pass, presumably because such a valve adds lag near the "
             "hydraulic mode without filtering it.", "",
             table(["plant", *(SHORT[m] for m in targets.TARGETS), "verdict"], body), ""]
-
-
-def between_samples(controller, stop=3.0, h=0.003, n=30):
-    """(frequency [Hz] of F between the samples, its RMS [N]) over the last second of the design model's step
-    response: the plant advanced in n pieces of each held step, where the master sees only the samples."""
-    plant, law, F = HydraulicActuator(PlantParameters(), valve_dynamics=False), \
-        ForceController(ControllerParameters(**controller)), []
-    for k in range(int(round(stop / h))):
-        o, F_d = plant.outputs, 1000.0 if k * h >= 0.5 else 0.0
-        sample = (o["F"], F_d, o["v"], o["p_i"], o["p_o"])
-        plant.set_command(law.command(*sample).u)
-        law.advance(h, *sample)
-        for _ in range(n):
-            plant.advance(h / n)
-            F.append(plant.outputs["F"])
-    last = np.array(F[-int(round(n / h)):])
-    last -= last.mean()
-    spectrum = np.abs(np.fft.rfft(last * np.hanning(len(last))))
-    return float(np.fft.rfftfreq(len(last), h / n)[1 + np.argmax(spectrum[1:])]), float(last.std())
 
 
 def margin_section(run):
@@ -189,6 +197,7 @@ def margin_section(run):
     design = {k.split(".", 1)[1]: v for k, v in api.load_scenario(DESIGN).parameters.items()
               if k.startswith("controller.")}
     f, rms = between_samples({**design, "lambda_v": 0.0})
+    _, rms2 = between_samples(design)
     alias = abs(f - round(f * 0.003) / 0.003)
     return ["### Margins", f"One gain of `{DESIGN}` changed at a time (`hydraulic-vsc sweep {MARGINS}`): 'ok' meets "
             "all four targets, otherwise the targets missed (with the chatter).", "",
@@ -197,7 +206,47 @@ def margin_section(run):
             "The ringing of the design model is faster than the samples show: with lambda_v = 0 the force between "
             f"the 3 ms samples (the plant advanced in 0.1 ms pieces, `beyond.between_samples`) oscillates at "
             f"{f:.0f} Hz ({rms:.0f} N RMS), above the hydraulic mode and the 167 Hz Nyquist frequency; the samples "
-            f"show it at {alias:.0f} Hz, its alias, which is what the chatter frequency of a run's metrics reports.", ""]
+            f"show it at {alias:.0f} Hz, its alias, which is what the chatter frequency of a run's metrics reports. "
+            f"With {DESIGN}'s lambda_v = {fmt(design['lambda_v'])} the same measurement gives {fmt(rms2)} N RMS: the "
+            "damping the velocity term adds (above) is there.", ""] + estimate_text(run, controller_of(api.load_scenario(DESIGN)))
+
+
+ESTIMATE_K_S = 4.0   # 1/s: enough once g uses the plant's own k_e
+
+
+def estimate_text(run, p, h=0.003):
+    """Item 2 of the review: the ringing at k_e x2, why no retuning gives 30 deg there, and what a k_e estimate
+    would give (runs with the controller's k_e set to the plant's)."""
+    body = []
+    for label, s in (("k_e x0.5", {"plant.k_e": 0.5 * NOMINAL.k_e}), ("rig", {}),
+                     ("k_e x2", {"plant.k_e": 2 * NOMINAL.k_e}), ("tau 50 ms", {"plant.tau": 0.05}),
+                     ("design model", {"plant.valve_dynamics": False})):
+        k_e = s.get("plant.k_e", NOMINAL.k_e)
+        res = api.run(DESIGN, build_dir=run.build_dir, set={**s, "controller.K_s": ESTIMATE_K_S, "controller.k_e": k_e})
+        v, g = {**metrics.of_results(res), "status": "ok"}, ringing.of_results(res)
+        pm = "-" if "plant.valve_dynamics" in s else loop(dataclasses.replace(p, K_s=ESTIMATE_K_S, k_e=k_e), k_e,
+                                                          s.get("plant.tau", NOMINAL.tau), h)[1]
+        body.append([label, pm if pm == "-" else f"{pm:.0f}", v["reaching_time_s"], v["band_time_s"],
+                     v["overshoot_pct"], *ring_cells(g), verdict(v)])
+    _, pm2 = loop(p, 2 * NOMINAL.k_e, NOMINAL.tau, h)
+    return ["**A phase margin of 30 deg at k_e x2: not reached by retuning.** With these gains the linear loop's "
+            f"margin at k_e x2 is {round(pm2):d} deg, and the run rings accordingly (the case table: its undershoot, "
+            "settling time and damping ratio). A search of the gains made while writing this section (not rerun by "
+            "the report: grids of K_sigma 1850-2200 N/s, phi 25-60 N, K_s 4-10 1/s, lambda_v 0.1-0.2, T_f 2-6 ms on "
+            "the linear loop; the 81 sets with at least 30 deg at k_e x2 then run on the issue's cases) found no set "
+            "that meets the four targets in every case. The margin needs a small K_s (4-6 1/s in all 81), and then "
+            "the doubled plant gain is corrected too slowly for the reaching-time target: at k_e x2 F either "
+            "crosses F_d before 0.4 s or, better damped, never crosses it (T_r 'never', the artefact above); the "
+            "three sets that passed k_e x2 (phi = 40 N, lambda_v = 0.1) ring on the design model. The gains of "
+            f"`{DESIGN}` are therefore unchanged. What it would take: an estimate of the load's stiffness k_e, so that "
+            "g matches the plant and K_s s has no gain error to correct. With the controller's k_e set to the "
+            f"plant's and K_s = {fmt(ESTIMATE_K_S)} 1/s (the other gains of `{DESIGN}`):", "",
+            table(["plant (controller k_e = plant's)", "phase margin [deg]", SHORT["reaching_time_s"],
+                   SHORT["band_time_s"], SHORT["overshoot_pct"], *RING_HEAD, "verdict"], body), "",
+            "The estimate does not buy the full 30 deg at k_e x2 (the load's mass still shifts the loop), but it "
+            "lets K_s drop to a quarter, so the ringing there is damped several times better, with the reaching "
+            "time in the band in every case. Estimating k_e on line (from the force against the piston's "
+            "displacement) is a third structure, not built here.", ""]
 
 
 def monte_carlo_section(run, facts):

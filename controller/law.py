@@ -40,7 +40,7 @@ def gamma(p: ControllerParameters, sigma: float) -> float:
 
 def reaching_time(p: ControllerParameters, sigma0: float) -> float:
     """T_r [s] of d(sigma)/dt = -gamma(sigma) from sigma0 [N] to 0 in rate form: eqs (16), (18) (with 1/K_p,
-    the paper's 1/K_sigma is a typo) and (20)."""
+    the paper's 1/K_sigma is a typo) and (20); inf for the power law's alpha = 1 (alpha = 0 is the constant law)."""
     s = abs(sigma0)
     if p.reaching_law == CONSTANT:
         return s / p.K_sigma
@@ -48,6 +48,8 @@ def reaching_time(p: ControllerParameters, sigma0: float) -> float:
         return math.log((p.K_sigma + p.K_p * s) / p.K_sigma) / p.K_p
     if p.reaching_law == CONSTANT_PLUS_PROPORTIONAL:   # K_p = 0: the constant law, the limit of the above
         return s / p.K_sigma
+    if p.alpha == 1.0:           # the proportional approach: exponential, never at the surface
+        return math.inf
     return s ** (1.0 - p.alpha) / (p.K_sigma * (1.0 - p.alpha))
 
 

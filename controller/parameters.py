@@ -24,7 +24,9 @@ class ControllerParameters:
                         "(the paper's 5e-8)", min=0.0, positive=True)
     K_p: float = _p(2.0, "1", "proportional gain of law 2: 1/s in rate form, m5/(s.N) in printed form "
                     "(0: law 2 is the constant law)", min=0.0)
-    alpha: float = _p(0.5, "1", "exponent of the power law 3, 0 < alpha < 1", min=0.0, max=1.0)
+    alpha: float = _p(0.5, "1", "exponent of the power law 3, 0 <= alpha <= 1 (0: the constant law; 1: the "
+                      "proportional approach sigma' = -K_sigma sigma, which never reaches the surface: eq (20) "
+                      "gives an infinite T_r)", min=0.0, max=1.0)
     u_max: float = _p(10.0, "1", "saturation of the valve command |u| <= u_max (10: 1.2 mm of spool travel "
                       "with Table 1's k_sp)", min=0.0, positive=True)
     xi_floor: float = _p(0.05, "1", "guard of eq (22): xi is kept >= xi_floor times its value at "
@@ -59,9 +61,9 @@ class ControllerParameters:
                     "(0: none)", min=0.0)
     k_e: float = _p(75e3, "N/m", "structure 2: the controller's nominal environment stiffness (Table 1), "
                     "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e", min=0.0, positive=True)
-    s_max: float = _p(250.0, "N", "structure 2: bound on |s| (0: none; 250 N covers k_e x0.4 .. x2.5 of the plant), so the correction K_s s stays within "
+    s_max: float = _p(250.0, "N", "structure 2: bound on |s| (0: none), so the correction K_s s stays within "
                       "K_s s_max against a limit the controller cannot see (a spool travel stop); z is reset to "
-                      "match (back-calculation)", min=0.0)
+                      "match (back-calculation). 250 N: a plant gain down to x0.4 needs about 210 N", min=0.0)
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""
@@ -70,8 +72,6 @@ class ControllerParameters:
             raise ValueError(f"reaching_law must be 1, 2 or 3 (got {self.reaching_law!r})")
         if self.gain_form not in (RATE_FORM, PRINTED_FORM):
             raise ValueError(f"gain_form must be 1 or 2 (got {self.gain_form!r})")
-        if self.reaching_law == POWER and not 0.0 < self.alpha < 1.0:
-            raise ValueError(f"alpha must lie in (0, 1) for the power reaching law (got {self.alpha!r})")
         if self.p_e >= self.p_s:
             raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")
         if self.structure not in (EQ22, INTEGRAL):

@@ -53,7 +53,7 @@ def test_set_swap_and_api_agree(tmp_path, fmu_dir):
     (["--set", "plant.m_a=-3"], "m_a must be > 0"),
     (["--set", "plant.d=-3"], "plant.d must be >= 0"),   # a declared min: checked before the run
     (["--set", "controller.reaching_law=4"], "reaching_law must be <= 3"),
-    (["--set", "controller.reaching_law=3", "--set", "controller.alpha=1"], "alpha must lie in (0, 1)"),
+    (["--set", "controller.structure=2", "--set", "controller.gain_form=2"], "gain_form must be 1 with structure 2"),
     (["--set", "plant.bogus=1"], "has no variable 'bogus'"),
     (["--set", "controller.gain_form=1.5"], "is Integer"),
     (["--set", "plant.valve_dynamics=maybe"], "is Boolean"),

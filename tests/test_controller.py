@@ -67,13 +67,25 @@ def test_guard_and_saturation():
 
 
 @pytest.mark.parametrize("kwargs,name", [
-    ({"reaching_law": 4}, "reaching_law"), ({"reaching_law": 3, "alpha": 1.0}, "alpha"),
-    ({"reaching_law": 3, "alpha": 0.0}, "alpha"), ({"K_sigma": -1.0}, "K_sigma"), ({"beta": 0.0}, "beta"),
+    ({"reaching_law": 4}, "reaching_law"), ({"reaching_law": 3, "alpha": 1.5}, "alpha"),
+    ({"reaching_law": 3, "alpha": -0.1}, "alpha"), ({"K_sigma": -1.0}, "K_sigma"), ({"beta": 0.0}, "beta"),
     ({"V_i": math.nan}, "V_i"), ({"gain_form": 3}, "gain_form"),
 ])
 def test_invalid_parameters(kwargs, name):
     with pytest.raises(ValueError, match=name):
         ControllerParameters(**kwargs).validate()
+
+
+def test_the_power_law_at_the_ends_of_alpha():
+    """alpha = 0 is the constant law; alpha = 1 the proportional approach, gamma = K_sigma sigma, with eq (20)'s
+    T_r infinite. Both are accepted."""
+    for alpha in (0.0, 1.0):
+        ControllerParameters(reaching_law=3, alpha=alpha).validate()
+    ends = ControllerParameters(reaching_law=3, alpha=0.0, K_sigma=2000.0)
+    assert gamma(ends, -800.0) == gamma(ControllerParameters(reaching_law=1, K_sigma=2000.0), -800.0) == -2000.0
+    assert reaching_time(ends, -1000.0) == pytest.approx(0.5, rel=1e-12)
+    linear = ControllerParameters(reaching_law=3, alpha=1.0, K_sigma=3.0)
+    assert gamma(linear, -800.0) == -2400.0 and reaching_time(linear, -1000.0) == math.inf
 
 
 @pytest.mark.parametrize("law, extra, expected", [

@@ -17,7 +17,7 @@ def released(fmu_dir, fail):
     fmu.instantiate(0.0, 1.0)
     try:
         if fail:
-            fmu.set(["reaching_law", "alpha"], [3, 1.0])
+            fmu.set(["K_sigma"], [0.0])
         fmu.call("enterInitializationMode")
         slave = next(o for o in gc.get_objects()
                      if type(o).__name__ == "VSCForceController" and getattr(o, "instance_name", "") == "probe")
@@ -29,7 +29,7 @@ def released(fmu_dir, fail):
         try:
             fmu.call("exitInitializationMode")
         except CosimError as e:
-            assert fail and "alpha must lie in (0, 1)" in str(e)
+            assert fail and "K_sigma must be > 0" in str(e)
         fmu._slave.fmi2FreeInstance(fmu._slave.component)   # the library stays loaded while we count
         fmu._slave.component = None
         return [b - a for b, a in zip(before, counts())]

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc import api
-from hydraulic_vsc.analysis import metrics, targets
-from hydraulic_vsc.controller import ControllerParameters, IntegralSlidingMode, xi
+from hydraulic_vsc.analysis import metrics, ringing, targets
+from hydraulic_vsc.controller import ControllerParameters, ForceController, IntegralSlidingMode, xi
 from hydraulic_vsc.plant import HydraulicActuator, PlantParameters
 
 A, V, BETA, KSP = 6.33e-4, 0.33e-4, 689e6, 12e-5
@@ -46,6 +46,46 @@ def test_the_law_by_hand_over_three_samples():
     assert c.u_n == pytest.approx(V / BETA * g * r_f2 / (KSP * xi_ext), rel=1e-9)
 
 
+def test_the_law_by_hand_retracting_with_t_lead():
+    """The retracting branch of xi (the bracket below 0) and T_lead's v + T_lead dv/dt, the slope taken by the
+    sampled controller from the last two samples of v; command() changes no memory, advance() does."""
+    p = ControllerParameters(**{**DESIGN, "T_lead": 0.002})
+    law = ForceController(p)
+    g = 1 + 0.8 * (2 * A * A * BETA / V) / 75e3
+    xi_ret = xi(p, 10e6, 8e6, extending=False)
+    first = dict(F=1300.0, F_d=1000.0, v=-0.01, p_i=10e6, p_o=8e6)
+    c = law.command(**first)                         # sigma = 300, s = 0, r = -2100, a = 0 at the first sample
+    assert c.xi == pytest.approx(xi_ret, rel=1e-12) and xi_ret != pytest.approx(xi(p, 10e6, 8e6, extending=True))
+    assert c.u_c == pytest.approx(0.2 * 2 * A * A * -0.01 / (KSP * xi_ret), rel=1e-12)
+    assert c.u_n == pytest.approx(V / BETA * g * -2100.0 / (KSP * xi_ret), rel=1e-12)
+    assert law.command(**first) == c                 # asked twice: the same, nothing moved
+    law.advance(0.003, **first)                      # z = -300 + 0.003 * 2100 = -293.7
+    c = law.command(F=1290.0, F_d=1000.0, v=-0.013, p_i=10e6, p_o=8e6)
+    a = (-0.013 + 0.01) / 0.003                      # -1 m/s2
+    s = 290.0 - 293.7
+    r_f = (0.008 * -2100.0 + 0.003 * (-2100.0 - 15.0 * s)) / 0.011
+    assert c.u_c == pytest.approx(0.2 * 2 * A * A * (-0.013 + 0.002 * a) / (KSP * xi_ret), rel=1e-9)
+    assert c.u_n == pytest.approx(V / BETA * g * r_f / (KSP * xi_ret), rel=1e-9)
+
+
+def test_a_ramp_lags_by_rate_phi_over_k_sigma():
+    """z absorbs every change of F_d, so on a ramp of F_d at R N/s only gamma(sigma) supplies the rate: within the
+    layer sigma settles at -R phi / K_sigma (23.8 N at 1000 N/s), no integral action removes it (design model)."""
+    h, R = 0.003, 1000.0
+    plant = HydraulicActuator(PlantParameters(), valve_dynamics=False)
+    law = ForceController(ControllerParameters(**DESIGN))
+    sigma = []
+    for k in range(int(round(1.5 / h))):
+        o = plant.outputs
+        y = (o["F"], R * k * h, o["v"], o["p_i"], o["p_o"])
+        plant.set_command(law.command(*y).u)
+        law.advance(h, *y)
+        plant.advance(h)
+        sigma.append(o["F"] - R * k * h)
+    settled = np.array(sigma[-100:])                 # the last 0.3 s of the ramp
+    assert abs(np.mean(settled) - (-R * 50.0 / 2100.0)) < 0.5 and np.ptp(settled) < 1.0
+
+
 def test_the_integral_is_held_while_the_command_saturates():
     p = ControllerParameters(**{**DESIGN, "u_max": 1e-3})
     law = IntegralSlidingMode(p)
@@ -69,21 +109,31 @@ def test_s_is_clamped_to_s_max_and_z_follows():
 
 
 def direct_loop(h, stop, steps, controller, valve_dynamics=True, jacobi=False):
-    """The loop on the plant and controller modules, without FMI: sample, command, hold over h (gauss-seidel);
-    under jacobi the plant holds over [t_k, t_(k+1)) the controller's output after its step from t_(k-1): the
-    command of the samples at t_(k-1) from the memory at t_k, as FMI defines an output after doStep.
-    steps: [(time, F_d)] from F_d = 0."""
+    """The loop on the plant and controller modules, without FMI; steps: [(time, F_d)] from F_d = 0.
+
+    gauss-seidel: at t_k the controller takes the plant's samples y_k and the plant holds its command over
+    [t_k, t_(k+1)). jacobi, from the coupling's definition: at each exchange every FMU's output is read, then
+    every FMU steps on the values of that exchange, so what the plant holds over [t_k, t_(k+1)) is the
+    controller's output as it stands at t_k, when its inputs are still those of the previous exchange (FMI 2:
+    a direct-feedthrough output after doStep is evaluated on the state reached and the inputs last set); the
+    plant's u is its start value 0 over the first step."""
     plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
-    law = IntegralSlidingMode(ControllerParameters(**controller))
-    F, held = [], 0.0
+    law = ForceController(ControllerParameters(**controller))
+    F, inputs = [], None       # inputs: the controller's, as set at the previous exchange (jacobi)
     for k in range(int(round(stop / h)) + 1):
         F_d = ([0.0] + [f for t, f in steps if k * h >= t - 1e-12])[-1]
         o = plant.outputs
-        c = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"])
+        y = (o["F"], F_d, o["v"], o["p_i"], o["p_o"])
         F.append(o["F"])
-        plant.set_command(held if jacobi else c.u)
-        law.advance(h, o["F"], F_d, o["v"], o["p_i"], o["p_o"])
-        held = law.command(o["F"], F_d, o["v"], o["p_i"], o["p_o"]).u
+        if not jacobi:
+            plant.set_command(law.command(*y).u)
+            law.advance(h, *y)
+        else:
+            # the exchange at t_k: read both outputs (the controller's on its old inputs), then step both
+            u = 0.0 if inputs is None else law.command(*inputs).u
+            plant.set_command(u)
+            law.advance(h, *y)
+            inputs = y
         plant.advance(h)
     return np.array(F)
 
@@ -187,3 +237,39 @@ def test_the_run_summary_ends_with_the_targets(fmu_dir, tmp_path):
     assert lines["baseline"][-2].startswith("targets: reaching_time_s 3.0") and "MISSED" in lines["baseline"][-2]
     assert "hydraulic-vsc run rig-targets" in lines["baseline"][-1]
     assert "MISSED" not in lines["rig-targets"][-2] and lines["rig-targets"][-1] == "targets: all 4 met"
+
+
+def test_ringing_of_a_second_order_step_response():
+    """The textbook step response of a mode (zeta 0.1, 5 Hz): the extrema after the first crossing are
+    1000 exp(-k pi zeta / sqrt(1 - zeta^2)) every half period, so the log decrement gives zeta back exactly."""
+    zeta, wn = 0.1, 2 * math.pi * 5.0
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    t = np.arange(0.0, 4.0, 1e-4)
+    tau = np.clip(t - 0.5, 0.0, None)
+    F = np.where(t >= 0.5, 1000.0 * (1 - np.exp(-zeta * wn * tau) * (np.cos(wd * tau) + zeta / math.sqrt(1 - zeta ** 2)
+                                                                      * np.sin(wd * tau))), 0.0)
+    F_d = np.where(t >= 0.5, 1000.0, 0.0)
+    r = ringing.compute(t, F, F_d)
+    assert r["ring_zeta"] == pytest.approx(zeta, rel=1e-2) and r["ring_Hz"] == pytest.approx(wd / (2 * math.pi), rel=1e-2)
+    assert r["undershoot_N"] == pytest.approx(1000.0 * math.exp(-2 * math.pi * zeta / math.sqrt(1 - zeta ** 2)), rel=1e-3)
+    envelope = math.log(1000.0 / math.sqrt(1 - zeta ** 2) / 10.0) / (zeta * wn)   # the envelope falls to 10 N
+    assert envelope - math.pi / wd < r["settling_time_s"] <= envelope
+
+
+def test_the_targets_are_printed_only_after_a_single_step():
+    values = {"reaching_time_s": 0.5, "overshoot_pct": 1.0, "steady_state_error_N": 0.0, "chattering_rms_N": 0.0}
+    step, ramp = np.r_[np.zeros(5), np.full(5, 1000.0)], np.linspace(0.0, 1000.0, 10)
+    stairs = np.r_[np.zeros(3), np.full(3, 1000.0), np.full(4, 400.0)]
+    assert targets.summary_lines(values, None, step)[-1] == "targets: all 4 met"
+    assert targets.summary_lines(values, None, ramp) == [] and targets.summary_lines(values, None, stairs) == []
+    assert targets.excess("reaching_time_s", 0.2) == pytest.approx(0.5) and targets.excess("chattering_rms_N", 3.0) == 2.0
+
+
+def test_s_max_keeps_an_unseen_spool_limit_from_winding_s_up(fmu_dir):
+    """faults/valve-saturation on the rig (2 um of spool travel, far inside u_max): without the bound s winds
+    up and F overshoots by tens of %; with rig-targets' s_max it stays under the 10 % target and settles."""
+    point = {**api.load_scenario("rig-targets").parameters, "plant.valve_dynamics": True}
+    runs = {s_max: metrics.of_results(api.run("faults/valve-saturation", build_dir=fmu_dir,
+                                              set={**point, "controller.s_max": s_max})) for s_max in (0.0, 250.0)}
+    assert runs[0.0]["overshoot_pct"] > 20.0
+    assert runs[250.0]["overshoot_pct"] < 10.0 and runs[250.0]["steady_state_error_N"] < 10.0

@@ -74,11 +74,11 @@ def test_workers_give_the_runs_of_a_plain_api_call(tmp_path, fmu_dir):
 
 
 def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, fmu_dir):
-    """alpha = 0 passes the FMU's declared range [0, 1] but the controller refuses it at initialisation."""
-    rows, table = sweep.run(short(), vary={"controller.alpha": [0.0, 0.5]}, set={"controller.reaching_law": 3,
-                            "controller.K_sigma": 100.0}, out_dir=tmp_path, build_dir=fmu_dir, workers=2)
+    """K_sigma = 0 passes the FMU's declared min 0 but the controller refuses it at initialisation (> 0)."""
+    rows, table = sweep.run(short(), vary={"controller.K_sigma": [0.0, 100.0]}, set={"controller.reaching_law": 3,
+                            "controller.alpha": 0.5}, out_dir=tmp_path, build_dir=fmu_dir, workers=2)
     assert [r["status"] for r in rows] == ["failed", "ok"]
-    assert "alpha must lie in (0, 1)" in rows[0]["error"] and rows[0]["file"] == ""
+    assert "K_sigma must be > 0" in rows[0]["error"] and rows[0]["file"] == ""
     assert rows[1]["reaching_time_s"] is not None
     assert [r["status"] for r in sweep.read_table(table)] == ["failed", "ok"]
 
@@ -139,7 +139,7 @@ def test_every_shipped_scenario_loads_and_its_grid_fits_the_fmus(fmu_dir):
             "faults/nominal", "faults/valve-sticking"} <= set(names)
     for name in names:
         sc = api.load_scenario(name)
-        sensed = {"sensor": "RigSensor"} if name.startswith("faults/") else {}
+        sensed = {"sensor": "RigSensor"} if name.startswith("faults/") or name.endswith("-noise") else {}
         assert sc.description and sc.fmus == {"controller": "VSCForceController", "plant": "HydraulicActuator",
                                               **sensed}
         fmus = api.resolve_fmus(sc, build_dir=fmu_dir)

@@ -5,8 +5,6 @@ import dataclasses
 import math
 from pathlib import Path
 
-import numpy as np
-
 from .. import api, sweep
 from ..controller import hydraulic_stiffness, rate_scale
 from ..plant import PlantParameters
@@ -16,8 +14,8 @@ from .report_faults import FAULTS
 from .reporting import SHORT, controller_of, fmt, table
 
 DESIGN, CASES, RANGE, MARGINS = "rig-targets", "rig-targets-cases", "rig-targets-range", "rig-targets-margins"
-MONTE_CARLO = "robustness-rig"
-MC_SAMPLES, MC_SEED = 150, 0      # per structure: about 3 minutes more for the report on 2 cores
+MONTE_CARLO, MONTE_CARLO_NOISE = "robustness-rig", "robustness-rig-noise"
+MC_SAMPLES, MC_NOISE_SAMPLES, MC_SEED = 100, 50, 0   # per structure: about 3 minutes for the report on 2 cores
 NOMINAL = PlantParameters()
 GAINS = ("K_sigma", "phi", "K_s", "lambda_v", "T_f")
 
@@ -208,7 +206,8 @@ def margin_section(run):
             f"{f:.0f} Hz ({rms:.0f} N RMS), above the hydraulic mode and the 167 Hz Nyquist frequency; the samples "
             f"show it at {alias:.0f} Hz, its alias, which is what the chatter frequency of a run's metrics reports. "
             f"With {DESIGN}'s lambda_v = {fmt(design['lambda_v'])} the same measurement gives {fmt(rms2)} N RMS: the "
-            "damping the velocity term adds (above) is there.", ""] + estimate_text(run, controller_of(api.load_scenario(DESIGN)))
+            "damping the velocity term adds (above) is there.", ""] + estimate_text(run, controller_of(
+                api.load_scenario(DESIGN)))
 
 
 ESTIMATE_K_S = 4.0   # 1/s: enough once g uses the plant's own k_e
@@ -250,27 +249,32 @@ def estimate_text(run, p, h=0.003):
 
 
 def monte_carlo_section(run, facts):
-    sc = api.load_scenario(MONTE_CARLO)
-    out_dir = Path(run.build_dir) / "report" / MONTE_CARLO
-    run.say(f"{MONTE_CARLO}: {sc.description}")
-    rows, _ = sweep.run(sc, sample=MC_SAMPLES, seed=MC_SEED, out_dir=out_dir, workers=run.workers,
-                        build_dir=run.build_dir, progress=run.progress)
-    law = {}
-    for r in rows:
-        law.setdefault(structure_of(controller_of(sc, r)), []).append(r)
-    lines, shares = [], {}
-    for name, rs in law.items():
-        ok = [r for r in rs if r["status"] == "ok" and not targets.missed(r)]
-        shares[name] = (len(ok), len(rs))
-        worst = {m: max((r.get(m) for r in rs if r.get(m) is not None), default=None) for m in targets.TARGETS}
-        lines.append([name, f"{len(ok)} of {len(rs)}", *(worst[m] for m in targets.TARGETS)])
+    lines, shares, spec = [], {}, ""
+    for name, samples in ((MONTE_CARLO, MC_SAMPLES), (MONTE_CARLO_NOISE, MC_NOISE_SAMPLES)):
+        sc = api.load_scenario(name)
+        run.say(f"{name}: {sc.description}")
+        rows, _ = sweep.run(sc, sample=samples, seed=MC_SEED, out_dir=Path(run.build_dir) / "report" / name,
+                            workers=run.workers, build_dir=run.build_dir, progress=run.progress)
+        law = {}
+        for r in rows:
+            law.setdefault(structure_of(controller_of(sc, r)), []).append(r)
+        for structure, rs in law.items():
+            ok = [r for r in rs if r["status"] == "ok" and not targets.missed(r)]
+            shares[f"{structure}{'' if name == MONTE_CARLO else ' with sensor noise'}"] = (len(ok), len(rs))
+            worst = {m: max((r.get(m) for r in rs if r.get(m) is not None), default=None) for m in targets.TARGETS}
+            lines.append([f"`{name}`", structure, f"{len(ok)} of {len(rs)}", *(worst[m] for m in targets.TARGETS)])
+        spec = spec or ", ".join(f"{k.split('.')[1]} {v['type']} in [{fmt(v['low'])}, {fmt(v['high'])}]"
+                                 for k, v in sc.distributions.items())
     facts["monte_carlo"] = shares
-    spec = ", ".join(f"{k.split('.')[1]} {v['type']} in [{fmt(v['low'])}, {fmt(v['high'])}]"
-                     for k, v in sc.distributions.items())
-    return ["### Monte Carlo", f"{MC_SAMPLES} draws (seed {MC_SEED}) of the plant, the same draws for both "
-            f"controllers: {spec} (units N/m, Pa, s; the corners of the issue's table and everything between, "
-            f"combinations included); `hydraulic-vsc sweep {MONTE_CARLO} --sample {MC_SAMPLES}`.", "",
-            table(["controller", "meet all four", *(f"worst {SHORT[m]}" for m in targets.TARGETS)], lines), ""]
+    return ["### Monte Carlo", f"Draws (seed {MC_SEED}) of the plant, the same draws for both controllers: {spec} "
+            "(units N/m, Pa, s: k_e x0.4 .. x2.5, beta x0.33 .. x1, tau 15-70 ms, beyond the corners of the issue's "
+            f"table, combinations included); `hydraulic-vsc sweep {MONTE_CARLO} --sample {MC_SAMPLES}`. The second "
+            f"set (`{MONTE_CARLO_NOISE} --sample {MC_NOISE_SAMPLES}`, the first draws of the same seed) adds the rig's "
+            "sensors, RigSensor between plant and controller with white noise of 5 N on the force and 1 mm/s on the "
+            "velocity (section 8's force-noise and velocity-noise together, from t = 0); the metrics read the "
+            "plant's force, so the chatter column is what the noise makes the actuator do.", "",
+            table(["draws", "controller", "meet all four", *(f"worst {SHORT[m]}" for m in targets.TARGETS)], lines),
+            ""]
 
 
 def fault_run(run, name, sc, onset, point, rig):
@@ -292,6 +296,7 @@ def after(file, onset):
 
 
 def fault_section(run):
+    p_design = controller_of(api.load_scenario(DESIGN))
     point = {k: v for k, v in api.load_scenario(DESIGN).parameters.items() if k.startswith("controller.")}
     design, rig = [], []
     for name in FAULTS:
@@ -305,27 +310,34 @@ def fault_section(run):
         design[-1] += [*(after(path.parent / constant["file"], onset) or ["-", "-"]),
                        constant.get("steady_state_error_N")]
     head = ["fault", "T_r [s]", "overshoot [%]", "peak [N]", "recovery [s]", "e_ss [N]", "chatter [N]"]
-    plain = metrics.of_results(api.run("faults/valve-saturation", build_dir=run.build_dir,
-                                       set={**point, "plant.valve_dynamics": True, "controller.K_s": 0.0}))
+    saturation = {name: metrics.of_results(api.run("faults/valve-saturation", build_dir=run.build_dir,
+                                                   set={**point, "plant.valve_dynamics": True, **extra}))
+                  for name, extra in (("unclamped", {"controller.s_max": 0.0}), ("plain", {"controller.K_s": 0.0}))}
 
     def off(rows):
         return ", ".join(f"{r[0]} (e_ss {fmt(r[5])} N, chatter {fmt(r[6])} N)" for r in rows
                          if (r[5] or 0) > 10 or r[4] is None) or "nowhere"
     return ["### Faults of the rig", "The faults of section 8 (RigSensor between plant and controller, F_d step "
-            f"at 0.5 s, fault at 2.5 s) with structure 2 and `{DESIGN}`'s gains, first on the design model as in "
-            "section 8, beside the constant law of eq (22) from there, then on the rig (valve lag 35 ms), where "
-            "eq (22) misses the targets even without a fault (the cases above). 'recovery': back within 5 % of the step for good (0: never left; "
-            "'never': still outside at 5 s). The force and velocity noise go through RigSensor.", "",
+            "at 0.5 s, fault at 2.5 s, except valve-saturation, which applies from t = 0) with structure 2 and "
+            f"`{DESIGN}`'s gains, first on the design model as in section 8, beside the constant law of eq (22) "
+            "from there, then on the rig (valve lag 35 ms), where eq (22) misses the targets even without a fault "
+            "(the cases above). 'recovery': back within 5 % of the step for good (0: never left; 'never': still "
+            "outside at 5 s). The force and velocity noise go through RigSensor.", "",
             "**Design model**", "", table([*head, "eq (22) peak [N]", "eq (22) recovery [s]", "eq (22) e_ss [N]"],
                                           design), "", "**Rig**", "", table(head, rig), "",
             f"Where structure 2 ends more than 10 N off (e_ss) or outside 5 % of the step: on the design model "
             f"{off(design)}; on the rig {off(rig)}. A spool limited to 2 um, which the controller cannot see (its "
-            "own u_max is not reached), lets s wind up: the same run on the rig with K_s = 0 overshoots by "
-            f"{fmt(plain['overshoot_pct'])} % (e_ss {fmt(plain['steady_state_error_N'])} N). A load five times "
-            "stiffer is beyond the range above (x2.5). A third of beta passes on the rig but not on the design "
-            "model, presumably through the hydraulic mode, which the valve lag filters on the rig: its frequency "
-            "falls by sqrt(3) and the damping that lambda_v gives it by 3. Velocity noise, eq (22)'s weak point, reaches structure 2's valve through lambda_v, a fifth of "
-            "eq (22)'s velocity term.", ""]
+            "own u_max is not reached), would let s wind up: with no bound on s (`s_max` = 0) the run on the rig "
+            f"overshoots by {fmt(saturation['unclamped']['overshoot_pct'])} % (e_ss "
+            f"{fmt(saturation['unclamped']['steady_state_error_N'])} N); with K_s = 0 (no integral sliding "
+            f"variable) by {fmt(saturation['plain']['overshoot_pct'])} % (e_ss "
+            f"{fmt(saturation['plain']['steady_state_error_N'])} N); the shipped bound |s| <= s_max = "
+            f"{fmt(p_design.s_max)} N (z reset to match; the rig row above) keeps the correction K_s s within what "
+            "a plant-gain error of the range above needs. A load five times stiffer is beyond that range (x2.5). "
+            "A third of beta passes on the rig but not on the design model, presumably through the hydraulic mode, "
+            "which the valve lag filters on the rig: its frequency falls by sqrt(3) and the damping that lambda_v "
+            "gives it by 3. Velocity noise, eq (22)'s weak point, reaches structure 2's valve through lambda_v, a "
+            "fifth of eq (22)'s velocity term.", ""]
 
 
 def section(run, figures, facts):
@@ -346,5 +358,16 @@ def summary_line(facts):
     return [f"- Beyond the paper (section 9): structure 2 (`{DESIGN}`) meets all four targets (reaching time "
             f"0.4-0.6 s, overshoot < 10 %, e_ss < 10 N, chatter < 1 N) in {len(mine) - len(failed)} of {len(mine)} "
             "cases of issue 11's table" + (f" (not: {'; '.join(failed)})" if failed else "") +
-            f", eq (22) in {sum(ok for _, ok in theirs)} of {len(theirs)}; Monte Carlo over k_e, beta, tau: " +
-            ", ".join(f"{name} {n} of {total}" for name, (n, total) in mc.items()) + "."]
+            f", eq (22) in {sum(ok for _, ok in theirs)} of {len(theirs)}" + ring_text(facts.get("ringing", {})) +
+            "; Monte Carlo over k_e x0.4-2.5, beta x0.33-1, tau 15-70 ms: " +
+            ", ".join(f"{name} {n} of {total}" for name, (n, total) in mc.items()) + ". Its reaching time is the "
+            "first crossing of sigma = 0, which within its boundary layer only lags and overshoot make (section 9)."]
+
+
+def ring_text(ringing_of):
+    ring = ringing_of.get("rig, k_e x2") or {}
+    if ring.get("ring_zeta") is None:
+        return ""
+    return (f"; with k_e x2 it rings at {ring['ring_Hz']:.2g} Hz with a damping ratio of {ring['ring_zeta']:.2f} "
+            f"(undershoot {fmt(ring['undershoot_N'])} N, within 10 N after {fmt(ring['settling_time_s'])} s), and "
+            "no retuning found gives 30 deg of phase margin there while meeting the targets")

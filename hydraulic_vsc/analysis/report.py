@@ -105,8 +105,9 @@ def gains_text(p, law):
 
 def design_section(run, facts):
     out = ["## 3. The design targets at the paper's 3 ms step",
-           f"Targets (`hydraulic_vsc.analysis.targets`, the same as the run summary's and section 9's): {targets.TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets "
-           "missed, then the least excess over them). Design model: static valve, 4 s runs; rig model: valve lag "
+           f"Targets (`hydraulic_vsc.analysis.targets`, the same as the run summary's and section 9's): "
+           f"{targets.TEXT}. For each law, model and coupling, the best run of the sweep (fewest targets missed, "
+           "then the least excess over them). Design model: static valve, 4 s runs; rig model: valve lag "
            "35 ms, 20 s runs; F_d steps by 1000 N at 0.5 s. The full sweeps follow the summary.", ""]
     summary, full = [], []
     for law in (1, 2, 3):

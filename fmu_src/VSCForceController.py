@@ -50,6 +50,8 @@ class VSCForceController(DescribedSlave):
 
     @property
     def command(self):
+        """The command of the current inputs, cached until an input, a parameter or the law's memory changes;
+        reading it changes no memory (do_step's law.advance is what does)."""
         if self._command is None:
             self._command = self.law.command(self.F, self.F_d, self.v, self.p_i, self.p_o)
         return self._command

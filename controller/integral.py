@@ -11,12 +11,13 @@ spring carrying the force (v ~ F'/k_e), the valve's rate demand r gives
 so scaling r by g = 1 + (1 - lambda_v) k_h / k_e (k_e the controller's nominal value) makes F' = r behind a lag
 T = lambda_v (k_h / k_e) d / g ~ lambda_v d / (1 - lambda_v): 9 ms instead of 8.1 s at lambda_v = 0.2.
 
-The rate demand is r = -gamma(sigma) - K_s s on the integral sliding variable s = sigma + z, z integrating
-gamma(sigma) and taking every change of F_d. For a piecewise-constant F_d, s = 0 is the ideal motion
-sigma' = -gamma(sigma) itself, so there is no reaching phase, and K_s s corrects what the plant's gain (k_e, beta,
-the valve) does to it. s starts at 0; after a step from rest s = 0 again, and s keeps its memory of a disturbance.
-Because z absorbs every change of F_d, a ramp of F_d at R N/s is followed by gamma(sigma) alone: within the
-boundary layer sigma settles at -R phi / K_sigma (no integral action on a ramp; README). Wind-up: while u is
+The rate demand is r = F_d' - gamma(sigma) - K_s s on the integral sliding variable s = sigma + z, z integrating
+gamma(sigma) and taking every jump of F_d (a change faster than F_d_rate_max, where F_d' is not fed forward).
+Then s = 0 is the ideal motion sigma' = -gamma(sigma) itself, so there is no reaching phase, and K_s s corrects
+what the plant's gain (k_e, beta, the valve) does to it. s starts at 0; after a step from rest s = 0 again, and s
+keeps its memory of a disturbance. A slower change (a ramp, a sine) is fed forward and left to s, which integrates
+what the plant's lags make of it: on a ramp sigma settles at 0. With F_d_rate_max = 0 z takes every change, and a
+ramp at R N/s is followed by gamma(sigma) alone: sigma settles at -R phi / K_sigma within the layer. Wind-up: while u is
 saturated z is not integrated, and |s| is kept within s_max, the plant-gain correction the structure is designed
 for, since a limit the controller cannot see (a spool travel stop, a supply drop) would otherwise let s grow
 without bound. r is low-passed (time constant T_f) before the valve: the scaled demand has gain g ~ 180 and would
@@ -62,10 +63,14 @@ class IntegralSlidingMode:
     def _evaluate(self, F, F_d, v, p_i, p_o, a):
         p = self.p
         sigma = F - F_d
-        s = 0.0 if self.z is None else sigma + self.z + (F_d - self.F_d)
+        change = 0.0 if self.F_d is None else F_d - self.F_d
+        # a jump of F_d (faster than F_d_rate_max) is taken by z, so s does not jump; a slower change is fed
+        # forward as a rate and left to s, so the integral action works on ramps and sines too
+        jump = self.h == 0.0 or abs(change) > p.F_d_rate_max * self.h
+        s = 0.0 if self.z is None else sigma + self.z + (change if jump else 0.0)
         if p.s_max > 0.0:
             s = min(max(s, -p.s_max), p.s_max)
-        r = -gamma(p, sigma) - p.K_s * s
+        r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
         lag = p.T_f + self.h
         r_f = r if self.r_f is None or lag == 0.0 else (p.T_f * self.r_f + self.h * r) / lag   # backward Euler
         velocity = p.lambda_v * (p.A_i ** 2 + p.A_o ** 2) * (v + p.T_lead * a)

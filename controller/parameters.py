@@ -61,6 +61,9 @@ class ControllerParameters:
                     "(0: none)", min=0.0)
     k_e: float = _p(75e3, "N/m", "structure 2: the controller's nominal environment stiffness (Table 1), "
                     "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e", min=0.0, positive=True)
+    F_d_rate_max: float = _p(2e4, "N/s", "structure 2: a change of F_d between samples faster than this is a jump, "
+                             "taken by z (no feed-forward); a slower one is fed forward as the rate F_d' and left to "
+                             "s (0: every change is a jump, no integral action on a ramp)", min=0.0)
     s_max: float = _p(250.0, "N", "structure 2: bound on |s| (0: none), so the correction K_s s stays within "
                       "K_s s_max against a limit the controller cannot see (a spool travel stop); z is reset to "
                       "match (back-calculation). 250 N: a plant gain down to x0.4 needs about 210 N", min=0.0)

@@ -68,22 +68,29 @@ def test_the_law_by_hand_retracting_with_t_lead():
     assert c.u_n == pytest.approx(V / BETA * g * r_f / (KSP * xi_ret), rel=1e-9)
 
 
-def test_a_ramp_lags_by_rate_phi_over_k_sigma():
-    """z absorbs every change of F_d, so on a ramp of F_d at R N/s only gamma(sigma) supplies the rate: within the
-    layer sigma settles at -R phi / K_sigma (23.8 N at 1000 N/s), no integral action removes it (design model)."""
-    h, R = 0.003, 1000.0
-    plant = HydraulicActuator(PlantParameters(), valve_dynamics=False)
-    law = ForceController(ControllerParameters(**DESIGN))
+def ramp_error(F_d_rate_max, valve_dynamics, R=1000.0, h=0.003, stop=1.5):
+    """sigma [N] over the last 0.3 s of a ramp of F_d at R N/s from t = 0 (modules, gauss-seidel)."""
+    plant = HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics)
+    law = ForceController(ControllerParameters(**{**DESIGN, "F_d_rate_max": F_d_rate_max}))
     sigma = []
-    for k in range(int(round(1.5 / h))):
+    for k in range(int(round(stop / h))):
         o = plant.outputs
         y = (o["F"], R * k * h, o["v"], o["p_i"], o["p_o"])
         plant.set_command(law.command(*y).u)
         law.advance(h, *y)
         plant.advance(h)
         sigma.append(o["F"] - R * k * h)
-    settled = np.array(sigma[-100:])                 # the last 0.3 s of the ramp
-    assert abs(np.mean(settled) - (-R * 50.0 / 2100.0)) < 0.5 and np.ptp(settled) < 1.0
+    return np.array(sigma[-100:])
+
+
+def test_a_ramp_is_fed_forward_and_integrated():
+    """A ramp of F_d at 1000 N/s changes F_d by 3 N a sample, under F_d_rate_max: its rate is fed forward and s
+    integrates the rest, so sigma settles at 0 (design model and rig). With F_d_rate_max = 0 z takes every change
+    and only gamma(sigma) supplies the rate: within the layer sigma settles at -R phi / K_sigma = -23.8 N."""
+    for valve_dynamics in (False, True):
+        assert np.max(np.abs(ramp_error(2e4, valve_dynamics))) < 0.5
+    lagging = ramp_error(0.0, False)
+    assert abs(np.mean(lagging) - (-1000.0 * 50.0 / 2100.0)) < 0.5 and np.ptp(lagging) < 1.0
 
 
 def test_the_integral_is_held_while_the_command_saturates():
@@ -169,14 +176,16 @@ def test_default_structure_ignores_the_new_parameters(fmu_dir):
     """eq (22) (structure 1, the default) gives the same numbers bit for bit whatever structure 2's values."""
     a = api.run(stop_time=5.5, build_dir=fmu_dir)
     b = api.run(stop_time=5.5, set={"controller.K_s": 3.0, "controller.lambda_v": 0.7, "controller.T_f": 0.1,
-                                    "controller.k_e": 1e5, "controller.s_max": 7.0}, build_dir=fmu_dir)
+                                    "controller.k_e": 1e5, "controller.s_max": 7.0,
+                                    "controller.F_d_rate_max": 1.0}, build_dir=fmu_dir)
     assert all(np.array_equal(a[n], b[n]) for n in a.columns)
 
 
 @pytest.mark.parametrize("kwargs,name", [
     ({"structure": 3}, "structure"), ({"structure": 0}, "structure"), ({"lambda_v": 1.5}, "lambda_v"),
     ({"lambda_v": -0.1}, "lambda_v"), ({"T_f": -1e-3}, "T_f"), ({"k_e": 0.0}, "k_e"), ({"K_s": -1.0}, "K_s"),
-    ({"K_s": math.inf}, "K_s"), ({"s_max": -1.0}, "s_max"), ({"structure": 2, "gain_form": 2}, "gain_form"),
+    ({"K_s": math.inf}, "K_s"), ({"s_max": -1.0}, "s_max"), ({"F_d_rate_max": -1.0}, "F_d_rate_max"),
+    ({"structure": 2, "gain_form": 2}, "gain_form"),
 ])
 def test_invalid_parameters(kwargs, name):
     with pytest.raises(ValueError, match=name):

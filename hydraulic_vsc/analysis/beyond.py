@@ -57,10 +57,6 @@ def design_text(p, h):
     zeta0 = NOMINAL.d / (2 * math.sqrt(stiff0 * NOMINAL.m_a))
     zeta2 = (c + NOMINAL.d) / (2 * math.sqrt(stiff2 * NOMINAL.m_a))
     f0, f2 = (math.sqrt(k / NOMINAL.m_a) / (2 * math.pi) for k in (stiff0, stiff2))
-    margins = [(f"k_e x{f:g}", *loop(p, f * NOMINAL.k_e, NOMINAL.tau, h)) for f in (0.5, 1.0, 2.0)]
-    margins += [(f"k_e x2 with {name} = {fmt(value)}", *loop(dataclasses.replace(p, **{name: value}), 2 * NOMINAL.k_e,
-                                                             NOMINAL.tau, h))
-                for name, value in (("T_f", 0.016), ("lambda_v", 0.5))]
     return [
         "Section 4 shows why eq (22) cannot work on the rig: its velocity term cancels the compression k_h v "
         f"(k_h = {k_h:.4g} N/m = {k_h / NOMINAL.k_e:.0f} k_e), and when it acts d = tau + h/2 = {d * 1e3:g} ms late "
@@ -99,15 +95,21 @@ def design_text(p, h):
         f"{p.lambda_v:g}) is what backs it. The margins below show both sides: less lambda_v "
         "or T_f, or a thinner layer (more gain K_sigma/phi), and the design model rings; more of them, and the lag "
         "they add costs the phase margin that a stiffer environment (k_e x2, twice the loop gain) needs.",
-        "",
-        "The linear loop within the layer on the rig (`beyond.loop`: the plant above with the load's mass and "
-        "damper, Z = k_e + d s + m_a s^2 in place of k_e, the valve lag and h/2 of the held command) predicts the "
-        "margins the runs show: " + "; ".join(f"{name}: crossover {wc:.3g} rad/s, phase margin {round(pm):d} deg"
-                                              for name, wc, pm in margins) +
-        ". A stiffer load doubles the loop gain, so k_e x2 is where a lag costs most. On the design model the "
-        "model's last gain crossing is the hydraulic resonance, above the 167 Hz Nyquist frequency of the 3 ms "
-        "step, where a continuous model does not describe the sampled loop: there the margins are measured.",
-        ""]
+        "", margins_text(p, h), ""]
+
+
+def margins_text(p, h):
+    margins = [(f"k_e x{f:g}", *loop(p, f * NOMINAL.k_e, NOMINAL.tau, h)) for f in (0.5, 1.0, 2.0)]
+    margins += [(f"k_e x2 with {name} = {fmt(value)}", *loop(dataclasses.replace(p, **{name: value}), 2 * NOMINAL.k_e,
+                                                             NOMINAL.tau, h))
+                for name, value in (("T_f", 0.016), ("lambda_v", 0.5))]
+    return ("The linear loop within the layer on the rig (`beyond_loop.loop`: the plant above with the load's mass and "
+            "damper, Z = k_e + d s + m_a s^2 in place of k_e, the valve lag and h/2 of the held command) predicts "
+            "the margins the runs show: " + "; ".join(f"{name}: crossover {wc:.3g} rad/s, phase margin "
+                                                      f"{round(pm):d} deg" for name, wc, pm in margins) +
+            ". A stiffer load doubles the loop gain, so k_e x2 is where a lag costs most. On the design model the "
+            "model's last gain crossing is the hydraulic resonance, above the 167 Hz Nyquist frequency of the 3 ms "
+            "step, where a continuous model does not describe the sampled loop: there the margins are measured.")
 
 
 RING = ("undershoot_N", "settling_time_s", "ring_Hz", "ring_zeta")
@@ -202,7 +204,7 @@ def margin_section(run):
             table(["changed", "to", *cases], [[k, v, *(c.get(case, "") for case in cases)]
                                                for (k, v), c in cells.items()]), "",
             "The ringing of the design model is faster than the samples show: with lambda_v = 0 the force between "
-            f"the 3 ms samples (the plant advanced in 0.1 ms pieces, `beyond.between_samples`) oscillates at "
+            f"the 3 ms samples (the plant advanced in 0.1 ms pieces, `beyond_loop.between_samples`) oscillates at "
             f"{f:.0f} Hz ({rms:.0f} N RMS), above the hydraulic mode and the 167 Hz Nyquist frequency; the samples "
             f"show it at {alias:.0f} Hz, its alias, which is what the chatter frequency of a run's metrics reports. "
             f"With {DESIGN}'s lambda_v = {fmt(design['lambda_v'])} the same measurement gives {fmt(rms2)} N RMS: the "

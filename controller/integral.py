@@ -18,9 +18,9 @@ what the plant's gain (k_e, beta, the valve) does to it. s starts at 0; after a 
 keeps its memory of a disturbance. A slower change (a ramp, a sine) is fed forward and left to s, which integrates
 what the plant's lags make of it: on a ramp sigma settles at 0. With F_d_rate_max = 0 z takes every change, and a
 ramp at R N/s is followed by gamma(sigma) alone: sigma settles at -R phi / K_sigma within the layer. Wind-up: while u is
-saturated z is not integrated, and |s| is kept within s_max, the plant-gain correction the structure is designed
-for, since a limit the controller cannot see (a spool travel stop, a supply drop) would otherwise let s grow
-without bound. r is low-passed (time constant T_f) before the valve: the scaled demand has gain g ~ 180 and would
+saturated z is not integrated, nor while |s| >= s_max and the integral would drive s further out: s_max is the
+plant-gain correction the structure is designed for, and a limit the controller cannot see (a spool travel stop)
+would otherwise let s grow without bound. r is low-passed (time constant T_f) before the valve: the scaled demand has gain g ~ 180 and would
 otherwise excite the hydraulic mode.
 """
 from typing import NamedTuple
@@ -41,7 +41,7 @@ def rate_scale(p: ControllerParameters) -> float:
 
 class _Sample(NamedTuple):
     command: Command
-    s: float            # the integral sliding variable at this sample, after the |s| <= s_max clamp [N]
+    s: float            # the integral sliding variable at this sample [N]
     r_f: float          # the low-passed rate demand [N/s]
     saturated: bool     # |u_c + u_n| > u_max
 
@@ -68,8 +68,6 @@ class IntegralSlidingMode:
         # forward as a rate and left to s, so the integral action works on ramps and sines too
         jump = self.h == 0.0 or abs(change) > p.F_d_rate_max * self.h
         s = 0.0 if self.z is None else sigma + self.z + (change if jump else 0.0)
-        if p.s_max > 0.0:
-            s = min(max(s, -p.s_max), p.s_max)
         r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
         lag = p.T_f + self.h
         r_f = r if self.r_f is None or lag == 0.0 else (p.T_f * self.r_f + self.h * r) / lag   # backward Euler
@@ -88,9 +86,12 @@ class IntegralSlidingMode:
     def advance(self, h: float, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> None:
         """Close the sample of these inputs (those command() was given at t_k): integrate z over the step h [s]
         that follows and keep the filter's state and the reference. This is what changes the memory."""
-        sigma = F - F_d
+        p, sigma = self.p, F - F_d
         sample = self._evaluate(F, F_d, v, p_i, p_o, a)
-        # saturated: z is not integrated (conditional integration), so s does not wind up on a demand the
-        # valve cannot meet; s was clamped to s_max above, so z is reset to match (back-calculation)
-        self.z = sample.s - sigma + (0.0 if sample.saturated else h * gamma(self.p, sigma))
+        g = gamma(p, sigma)
+        # conditional integration: z is not integrated while u is saturated, nor while |s| >= s_max and the
+        # integral would drive s further out, so s does not wind up on a demand the plant cannot meet (a limit
+        # the controller cannot see); a jump of sigma (a load that stiffens) moves s but leaves z alone
+        held = sample.saturated or (p.s_max > 0.0 and abs(sample.s) >= p.s_max and sample.s * g > 0.0)
+        self.z = sample.s - sigma + (0.0 if held else h * g)
         self.r_f, self.F_d, self.h = sample.r_f, F_d, h

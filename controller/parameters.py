@@ -64,9 +64,10 @@ class ControllerParameters:
     F_d_rate_max: float = _p(2e4, "N/s", "structure 2: a change of F_d between samples faster than this is a jump, "
                              "taken by z (no feed-forward); a slower one is fed forward as the rate F_d' and left to "
                              "s (0: every change is a jump, no integral action on a ramp)", min=0.0)
-    s_max: float = _p(250.0, "N", "structure 2: bound on |s| (0: none), so the correction K_s s stays within "
-                      "K_s s_max against a limit the controller cannot see (a spool travel stop); z is reset to "
-                      "match (back-calculation). 250 N: a plant gain down to x0.4 needs about 210 N", min=0.0)
+    s_max: float = _p(250.0, "N", "structure 2: z is not integrated while |s| >= s_max and the integral would "
+                      "drive s further out (0: no such limit), so a limit the controller cannot see (a spool "
+                      "travel stop) does not wind s up. 250 N: a plant gain down to x0.4 needs about 210 N",
+                      min=0.0)
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""

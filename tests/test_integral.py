@@ -102,17 +102,20 @@ def test_the_integral_is_held_while_the_command_saturates():
     assert law.z == 1000.0                           # not 1000 - 0.003 * 2100
 
 
-def test_s_is_clamped_to_s_max_and_z_follows():
-    """A plant that does not follow (F stays at 0): z winds s towards -s_max and no further; K_s s stays within
-    K_s s_max (z reset to s_max - sigma after each sample)."""
+def test_z_stops_when_s_reaches_s_max():
+    """A plant that does not follow (F stays at 0): z drives s by -6.3 N a sample until |s| >= s_max (16 samples
+    to -100.8 N), then holds, so K_s s stays at K_s 100.8 instead of growing with time (0.6 s would take s to
+    -1260 N); a jump of sigma away from the limit moves s and leaves z alone."""
     p = ControllerParameters(**{**DESIGN, "s_max": 100.0, "u_max": 1e9})
     law = IntegralSlidingMode(p)
-    for _ in range(200):                             # 0.6 s at 2100 N/s would take s to -1260 N
+    for _ in range(200):
         law.advance(0.003, F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
-    assert law.z == pytest.approx(1000.0 - 100.0 - 0.003 * 2100.0, rel=1e-12)
+    assert law.z == pytest.approx(1000.0 - 16 * 6.3, rel=1e-12)
     c = law.command(F=0.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)
     g = 1 + 0.8 * (2 * A * A * BETA / V) / 75e3
-    assert c.u_n * KSP * c.xi / (V / BETA * g) == pytest.approx(2100.0 + 15.0 * 100.0, rel=1e-9)
+    assert c.u_n * KSP * c.xi / (V / BETA * g) == pytest.approx(2100.0 + 15.0 * 100.8, rel=1e-9)
+    law.advance(0.003, F=7000.0, F_d=1000.0, v=0.0, p_i=10e6, p_o=8e6)   # s = 6000 - 100.8, gamma > 0: held
+    assert law.z == pytest.approx(1000.0 - 16 * 6.3, rel=1e-12)
 
 
 def direct_loop(h, stop, steps, controller, valve_dynamics=True, jacobi=False):

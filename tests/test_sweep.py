@@ -74,7 +74,8 @@ def test_workers_give_the_runs_of_a_plain_api_call(tmp_path, fmu_dir):
 
 
 def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, fmu_dir):
-    """K_sigma = 0 passes the FMU's declared min 0 but the controller refuses it at initialisation (> 0)."""
+    """K_sigma = 0 is refused by the controller at initialisation (it must be > 0; FMI's min being inclusive,
+    no bound the master could check first says so)."""
     rows, table = sweep.run(short(), vary={"controller.K_sigma": [0.0, 100.0]}, set={"controller.reaching_law": 3,
                             "controller.alpha": 0.5}, out_dir=tmp_path, build_dir=fmu_dir, workers=2)
     assert [r["status"] for r in rows] == ["failed", "ok"]

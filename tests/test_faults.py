@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc import api
-from hydraulic_vsc.analysis import report
+from hydraulic_vsc.analysis.report_faults import FAULTS as SHIPPED_FAULTS
 
-FAULTS = [name for name in report.FAULTS if name != "nominal"]
+FAULTS = [name for name in SHIPPED_FAULTS if name != "nominal"]
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +16,7 @@ def nominal(fmu_dir):
 
 def test_the_report_covers_every_shipped_fault():
     from hydraulic_vsc.scenario import shipped
-    assert sorted(f"faults/{name}" for name in report.FAULTS) == sorted(n for n in shipped() if n.startswith("faults/"))
+    assert sorted(f"faults/{name}" for name in SHIPPED_FAULTS) == sorted(n for n in shipped() if n.startswith("faults/"))
 
 
 @pytest.mark.parametrize("name", FAULTS)

@@ -1,8 +1,8 @@
 """The report's verdict rules and target scoring on made-up rows (the report's runs are too slow for tests)."""
 import pytest
 
-from hydraulic_vsc.analysis import report
-from hydraulic_vsc.analysis.report import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED, FigureRuns
+from hydraulic_vsc.analysis import report, report_figures as figures
+from hydraulic_vsc.analysis.report_figures import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED, FigureRuns
 
 
 def figure(values, metric="reaching_time_s", axis="controller.K_sigma", gains=(1.0, 2.0, 3.0)):
@@ -17,25 +17,25 @@ def figure(values, metric="reaching_time_s", axis="controller.K_sigma", gains=(1
     ([None, 0.7, 0.5], False, NOT_COMPARABLE),
 ])
 def test_trend(values, rising, verdict):
-    assert report.trend("reaching_time_s", rising, "T_r")(figure(values))[0] == verdict
+    assert figures.trend("reaching_time_s", rising, "T_r")(figure(values))[0] == verdict
 
 
 def test_trend_is_sorted_by_the_setting_not_by_the_scenario_order():
     f = figure([0.5, 0.7, 0.9], gains=(3.0, 2.0, 1.0))   # the paper lists K_p from high to low
-    assert report.trend("reaching_time_s", False, "T_r")(f)[0] == REPRODUCED
+    assert figures.trend("reaching_time_s", False, "T_r")(f)[0] == REPRODUCED
 
 
 def test_a_rising_ripple_below_the_floor_is_no_chattering():
     f = figure([0.001, 0.002, 0.003], metric="chattering_rms_N")
-    verdict, evidence = report.CHATTER_RISES(f)
+    verdict, evidence = figures.CHATTER_RISES(f)
     assert verdict == NOT_REPRODUCED and "none to speak of" in evidence
-    assert report.CHATTER_RISES(figure([2.0, 5.0, 9.0], metric="chattering_rms_N"))[0] == REPRODUCED
+    assert figures.CHATTER_RISES(figure([2.0, 5.0, 9.0], metric="chattering_rms_N"))[0] == REPRODUCED
 
 
 def test_near_uses_the_chosen_row_and_band():
     f = figure([1.3, 0.8, 0.5])
-    assert report.near("reaching_time_s", report.first, 1.2, 0.9, 1.5, "T_r")(f)[0] == REPRODUCED
-    assert report.near("reaching_time_s", report.last, 1.2, 0.9, 1.5, "T_r")(f)[0] == NOT_REPRODUCED
+    assert figures.near("reaching_time_s", figures.first, 1.2, 0.9, 1.5, "T_r")(f)[0] == REPRODUCED
+    assert figures.near("reaching_time_s", figures.last, 1.2, 0.9, 1.5, "T_r")(f)[0] == NOT_REPRODUCED
 
 
 def test_compare_against_another_figure():
@@ -44,7 +44,7 @@ def test_compare_against_another_figure():
             assert name == "fig2-rate"
             return None, [{"reaching_time_s": 1.2}], None
     f = FigureRuns([{"reaching_time_s": 0.8}], "", Runner(), "fig4-rate", "rate")
-    assert report.compare("reaching_time_s", 2, lambda a, b: a < b, "T_r", "")(f)[0] == REPRODUCED
+    assert figures.compare("reaching_time_s", 2, lambda a, b: a < b, "T_r", "")(f)[0] == REPRODUCED
 
 
 def test_targets_and_the_best_run():

@@ -16,11 +16,8 @@ from ..plant import PlantParameters
 from ..files import atomic_open
 from . import beyond, delay_model, plots, targets
 from .metrics import step_index
-from .report_faults import FAULTS, fault_section  # noqa: F401 (FAULTS: the fault tests' list)
+from .report_faults import fault_section
 from .report_figures import CHATTER_FLOOR, figures_section
-# section 2's verdict rules, under the names the tests of the report use (report.trend, report.near, ...)
-from .report_figures import (CHATTER_RISES, NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED, FigureRuns,  # noqa: F401
-                             compare, first, last, near, trend)
 from .reporting import LAWS, SHORT, Runner, controller_of, fmt, step_size, table
 
 TARGETS = targets.TARGETS     # the project's one definition (hydraulic_vsc.analysis.targets)

@@ -176,15 +176,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                              feedthrough={**sc.feedthrough, **(feedthrough or {})},
                              tolerance=tolerance if tolerance is not None else sc.tolerance)
     parameters = {**sc.parameters, **(set or {})}
-    check_loop_settings(sc.tolerance, sc.loop_tolerance, sc.loop_passes)
-    system = None
-    for point in points:   # bad names and values fail here, in one line, before any run starts
-        settings, options = split_point(point)
-        check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
-        # the system is checked once; the points differ only in their parameters
-        system = system or CoSimulation(fmus, sc.connections, sc.signals, folder=sc.folder, names=sc.names,
-                                        events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs)
-        system.checked({**parameters, **settings})
+    check_points(sc, fmus, parameters, points)
     out_dir = Path(out_dir)
     try:
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
@@ -203,16 +195,44 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         if progress:
             progress(len(rows), total, row)
 
+    broken = execute(tasks, workers, executor, done)
+    rows.sort(key=lambda r: r["run"])
+    table = write_table(rows, list(points[0]), out_dir / TABLE)
+    if broken is not None:
+        raise RunFailed(f"a worker process died ({broken}); {len(rows)} of {len(tasks)} runs done, table {table}",
+                        None)
+    if len(rows) < total:
+        raise Interrupted(f"interrupted after {len(rows)} of {total} runs; their table is {table} "
+                          f"(sweep --resume goes on)", None)
+    return rows, table
+
+
+def check_points(sc, fmus, parameters, points):
+    """Fail in one line, before any run starts, on a bad name or value at any point of the grid. The system is
+    built and checked once; the points differ only in their parameters and time grid."""
+    check_loop_settings(sc.tolerance, sc.loop_tolerance, sc.loop_passes)
+    system = None
+    for point in points:
+        settings, options = split_point(point)
+        check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
+        system = system or CoSimulation(fmus, sc.connections, sc.signals, folder=sc.folder, names=sc.names,
+                                        events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs)
+        system.checked({**parameters, **settings})
+
+
+def execute(tasks, workers, executor, done):
+    """Run the tasks (on `executor`, in this process for one worker, else in spawned worker processes), calling
+    done(row) as each ends; a stop request (Ctrl-C, SIGTERM) cancels the runs not started. Returns the
+    BrokenProcessPool error if a worker died (an FMU crashed its process), else None."""
     def collect(pool):
         futures = [pool.submit(_run_point, task) for task in tasks]
         for future in as_completed(futures):
             done(future.result())
-            if stop_requested():   # Ctrl-C or SIGTERM (see the CLI): no new runs, the table of those done
+            if stop_requested():
                 for f in futures:
                     f.cancel()
                 break
 
-    broken = None
     try:
         if executor is not None:
             collect(executor)
@@ -225,17 +245,9 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
                 collect(pool)
     except Interrupted:
         pass
-    except BrokenProcessPool as e:   # a worker died (an FMU crashed the process): keep the table of those done
-        broken = e
-    rows.sort(key=lambda r: r["run"])
-    table = write_table(rows, list(points[0]), out_dir / TABLE)
-    if broken is not None:
-        raise RunFailed(f"a worker process died ({broken}); {len(rows)} of {len(tasks)} runs done, table {table}",
-                        None)
-    if len(rows) < total:
-        raise Interrupted(f"interrupted after {len(rows)} of {total} runs; their table is {table} "
-                          f"(sweep --resume goes on)", None)
-    return rows, table
+    except BrokenProcessPool as e:
+        return e
+    return None
 
 
 def _done_before(out_dir, points):

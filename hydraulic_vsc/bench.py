@@ -8,6 +8,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from .controller import ControllerParameters, control
@@ -171,69 +172,98 @@ def sweep_scaling(build_dir, out, runs=24, repeat=2):
 def run(build_dir="build", runs=1000):
     """Measure everything and return the report's lines; `runs`: the count of the endurance figures."""
     builder.ensure_built(build_dir)
+    m = measure(build_dir, runs)
     lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
-    with tempfile.TemporaryDirectory() as tmp:
-        whole = whole_process(build_dir, Path(tmp) / "r.csv")
-        imports, top, unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
-        c_plant = yardstick.build("HydraulicPlantC", tmp)
-        loop, n, res = loop_per_step(build_dir)
-        isolated, _, _ = loop_per_step(build_dir, isolate=True)
-        calls = fmi_call_costs(build_dir)
-        costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
-        plant_us, law_us = min(c[0] for c in costs), min(c[1] for c in costs)
-        ours = builder.fmu_path("HydraulicActuator", build_dir)
-        kernel = FMU(ours, "plant").md.generationTool
-        alone = plants_alone({"ours": (ours, None), "C": (c_plant, {"plant": {"u": "valve_cmd"}}),
-                              "python": (builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False),
-                                         None)})
-        ours_alone, c_alone, python_alone = alone["ours"], alone["C"], alone["python"]
-        scaling = sweep_scaling(build_dir, tmp)
-        many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
-        worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
-    per_step = loop / n * 1e6
-    lines += [f"whole `hydraulic-vsc run` process: {whole:.2f} s = {SPAN / whole:.1f}x real time (target 20x)",
-              f"  its imports (python -X importtime): {imports:.2f} s, numpy {top.get('numpy', 0):.2f} s, fmpy "
-              f"{top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
-              f"{', '.join(unwanted) or 'none'}",
-              f"stepping loop alone: {loop:.3f} s = {SPAN / loop:.1f}x real time (target 70x), "
-              f"{per_step:.0f} us per exchange step",
-              f"stepping loop with --isolate (each FMU in a worker process): {isolated:.3f} s, "
-              f"{(isolated - loop) / n * 1e6:.0f} us more per exchange step", ""]
-    # per step, gauss-seidel: controller setReal, getReal, doStep; plant setReal, getReal, doStep, getReal
-    fmi = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
-    rest = per_step - fmi - plant_us - law_us
-    lines += ["where an exchange step's time goes (gauss-seidel, two FMUs):",
-              f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {plant_us:7.1f} us",
-              f"  control law (module)                                        {law_us:7.1f} us",
-              f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
-              f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us",
-              f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
-    lines += ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
-              f"  project's plant FMU {ours_alone:.0f} us per step, C plant FMU {c_alone:.0f} us per step: "
-              f"ratio {ours_alone / c_alone:.2f} (target <= 1.0)",
-              f"  its kernel: {kernel.partition('plant kernel ')[2] or 'Python'}; the same FMU with the Python "
-              f"kernel {python_alone:.0f} us per step (compiled / Python {ours_alone / python_alone:.2f})", ""]
-    one, most = scaling[1], scaling[max(scaling)]
-    lines += [f"sweep of 24 runs of 4 s (design-constant), workers started, best of 2: {one:.2f} s with 1 worker, "
-              f"{most:.2f} s with {max(scaling)}: speed-up {one / most:.2f} on {max(scaling)} cores (target 1.9)", ""]
-    for label, m in ((f"{runs} consecutive api.run calls of 0.03 s in one process", many),
-                     (f"a sweep of {runs} runs of 0.3 s (robustness --sample) in one worker", worker)):
-        lines += [f"{label}:",
-                  f"  first {m['block']} runs {m['first_s'] * 1e3:.2f} ms CPU a run (median), last {m['block']} "
-                  f"{m['last_s'] * 1e3:.2f} ms: {m['last_s'] / m['first_s']:.3f}x (target within 10 %)",
-                  f"  RSS {m['growth_mb']:+.1f} MB ({m['growth_mb'] * 1e3 / m['runs']:.1f} kB a run), sys.path "
-                  f"{m['sys_path'][0]} -> {m['sys_path'][1]} entries, sys.modules {m['sys_modules'][0]} -> "
-                  f"{m['sys_modules'][1]}"]
+    lines += _speed_lines(m) + _budget_lines(m) + _plant_lines(m) + _endurance_lines(m)
     lines += ["", "integrator designs for the plant (worst error of range against DOP853 at rtol 1e-11, "
               "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
     for name, err, us in integrators():
         lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
-    lines += ["", "the issue's table, as measured above:",
-              f"  whole run process             {SPAN / whole:6.1f}x real time        target >= 20x",
-              f"  stepping loop alone           {SPAN / loop:6.1f}x real time        target >= 70x",
-              f"  plant FMU / C plant FMU       {ours_alone / c_alone:6.2f}                    target <= 1.0",
-              f"  last / first of {runs} runs  {many['last_s'] / many['first_s']:6.3f}, RSS "
-              f"{many['growth_mb']:+.1f} MB     target within 10 %, flat",
-              f"  sweep speed-up, {max(scaling)} cores       {one / most:6.2f}                    target >= 1.9"]
+    return lines + _table_lines(m)
+
+
+def measure(build_dir, runs):
+    """Every figure bench prints, measured side by side in one process (the ratios are what counts)."""
+    m = SimpleNamespace(runs=runs)
+    with tempfile.TemporaryDirectory() as tmp:
+        m.whole = whole_process(build_dir, Path(tmp) / "r.csv")
+        m.imports, m.top, m.unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
+        c_plant = yardstick.build("HydraulicPlantC", tmp)
+        m.loop, m.n, res = loop_per_step(build_dir)
+        m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
+        m.calls = fmi_call_costs(build_dir)
+        costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
+        m.plant_us, m.law_us = min(c[0] for c in costs), min(c[1] for c in costs)
+        ours = builder.fmu_path("HydraulicActuator", build_dir)
+        m.kernel = FMU(ours, "plant").md.generationTool
+        alone = plants_alone({"ours": (ours, None), "C": (c_plant, {"plant": {"u": "valve_cmd"}}),
+                              "python": (builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False),
+                                         None)})
+        m.ours_alone, m.c_alone, m.python_alone = alone["ours"], alone["C"], alone["python"]
+        m.scaling = sweep_scaling(build_dir, tmp)
+        m.many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
+        m.worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
+    m.per_step = m.loop / m.n * 1e6
+    m.speed_up = m.scaling[1] / m.scaling[max(m.scaling)]
+    return m
+
+
+def _speed_lines(m):
+    return [f"whole `hydraulic-vsc run` process: {m.whole:.2f} s = {SPAN / m.whole:.1f}x real time (target 20x)",
+            f"  its imports (python -X importtime): {m.imports:.2f} s, numpy {m.top.get('numpy', 0):.2f} s, fmpy "
+            f"{m.top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
+            f"{', '.join(m.unwanted) or 'none'}",
+            f"stepping loop alone: {m.loop:.3f} s = {SPAN / m.loop:.1f}x real time (target 70x), "
+            f"{m.per_step:.0f} us per exchange step",
+            f"stepping loop with --isolate (each FMU in a worker process): {m.isolated:.3f} s, "
+            f"{(m.isolated - m.loop) / m.n * 1e6:.0f} us more per exchange step", ""]
+
+
+def _budget_lines(m):
+    calls = m.calls
+    # per step, gauss-seidel: controller setReal, getReal, doStep; plant setReal, getReal, doStep, getReal
+    fmi = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
+    rest = m.per_step - fmi - m.plant_us - m.law_us
+    return ["where an exchange step's time goes (gauss-seidel, two FMUs):",
+            f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {m.plant_us:7.1f} us",
+            f"  control law (module)                                        {m.law_us:7.1f} us",
+            f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
+            f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us",
+            f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
+
+
+def _plant_lines(m):
+    cores = max(m.scaling)
+    return ["the plant FMU against a plant FMU compiled from C (RK4 at 10 us), each alone in the master:",
+            f"  project's plant FMU {m.ours_alone:.0f} us per step, C plant FMU {m.c_alone:.0f} us per step: "
+            f"ratio {m.ours_alone / m.c_alone:.2f} (target <= 1.0)",
+            f"  its kernel: {m.kernel.partition('plant kernel ')[2] or 'Python'}; the same FMU with the Python "
+            f"kernel {m.python_alone:.0f} us per step (compiled / Python {m.ours_alone / m.python_alone:.2f})", "",
+            f"sweep of 24 runs of 4 s (design-constant), workers started, best of 2: {m.scaling[1]:.2f} s with 1 "
+            f"worker, {m.scaling[cores]:.2f} s with {cores}: speed-up {m.speed_up:.2f} on {cores} cores "
+            "(target 1.9)", ""]
+
+
+def _endurance_lines(m):
+    lines = []
+    for label, e in ((f"{m.runs} consecutive api.run calls of 0.03 s in one process", m.many),
+                     (f"a sweep of {m.runs} runs of 0.3 s (robustness --sample) in one worker", m.worker)):
+        lines += [f"{label}:",
+                  f"  first {e['block']} runs {e['first_s'] * 1e3:.2f} ms CPU a run (median), last {e['block']} "
+                  f"{e['last_s'] * 1e3:.2f} ms: {e['last_s'] / e['first_s']:.3f}x (target within 10 %)",
+                  f"  RSS {e['growth_mb']:+.1f} MB ({e['growth_mb'] * 1e3 / e['runs']:.1f} kB a run), sys.path "
+                  f"{e['sys_path'][0]} -> {e['sys_path'][1]} entries, sys.modules {e['sys_modules'][0]} -> "
+                  f"{e['sys_modules'][1]}"]
     return lines
+
+
+def _table_lines(m):
+    many = m.many
+    return ["", "the issue's table, as measured above:",
+            f"  whole run process             {SPAN / m.whole:6.1f}x real time        target >= 20x",
+            f"  stepping loop alone           {SPAN / m.loop:6.1f}x real time        target >= 70x",
+            f"  plant FMU / C plant FMU       {m.ours_alone / m.c_alone:6.2f}                    target <= 1.0",
+            f"  last / first of {m.runs} runs  {many['last_s'] / many['first_s']:6.3f}, RSS "
+            f"{many['growth_mb']:+.1f} MB     target within 10 %, flat",
+            f"  sweep speed-up, {max(m.scaling)} cores       {m.speed_up:6.2f}                    target >= 1.9"]

@@ -65,6 +65,15 @@ def fault_section(run, figures, facts):
     plots.panels(groups, figures / "faults.png", "Faults of the rig: F for the three laws (scenarios/faults/)")
     out += ["", *verdicts, "", "![faults](figures/faults.png)", ""]
 
+    out += fault_evidence(run, by)
+    lost = [name for name in FAULTS if any(by[name, law][1] and by[name, law][1]["recovery_time_s"] is None
+                                           for law in LAWS.values())]
+    facts["faults"] = (len(FAULTS) - 1, lost)
+    return out
+
+
+def fault_evidence(run, by):
+    """The paragraph on what the fault runs show; by: {(fault, law): (row, its after_fault metrics)}."""
     def e_ss(name):
         return [by[name, law][0].get("steady_state_error_N") for law in LAWS.values()]
     def T_r(name):
@@ -75,7 +84,7 @@ def fault_section(run, figures, facts):
     rate, K = (F_at[0] - F_at[1]) / 2.0, by["stiffness-stiff", "constant"][0]["controller.K_sigma"]
     calm = [name for name in FAULTS if all(by[name, law][1] and by[name, law][1]["recovery_time_s"] == 0.0
                                            for law in LAWS.values())]
-    out += ["What the runs show:",
+    return ["What the runs show:",
             f"- After the stiffness jump to 5 k_e the error is {fmt(stiff['constant']['fault_peak_N'])} N. "
             f"The constant law closes it at about its fixed rate K_sigma = {fmt(K)} N/s (the force falls by "
             f"{fmt(rate)} N/s over 3 s to 5 s) and is still "
@@ -95,7 +104,3 @@ def fault_section(run, figures, facts):
             "sticking spool (during the rise) and the 2 um travel limit slow the reaching: T_r "
             f"{fmt(T_r('valve-sticking'))} and {fmt(T_r('valve-saturation'))} s against {fmt(T_r('nominal'))} s "
             "fault-free (constant law).", ""]
-    lost = [name for name in FAULTS if any(by[name, law][1] and by[name, law][1]["recovery_time_s"] is None
-                                           for law in LAWS.values())]
-    facts["faults"] = (len(FAULTS) - 1, lost)
-    return out

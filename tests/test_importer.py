@@ -195,6 +195,16 @@ def test_64_bit_values_beyond_2_53_are_named_as_rounded(typed3):
     assert CoSimulation({"a": typed3}, signals=step, parameters={"a.inc": 2**40}).run(0.1, 0.3).rounded == []
 
 
+def test_the_run_summary_names_the_rounded_columns(typed3, tmp_path):
+    shutil.copy(typed3, tmp_path)
+    (tmp_path / "in.csv").write_text("time,n\n0,1\n1,1\n")
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--fmu", "Typed3.fmu", "--input", "in.csv",
+                           "--set", f"Typed3.inc={2**53 + 1}", "--step", "0.1", "--stop-time", "0.3"],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "recorded rounded to float64 (beyond 2**53): Typed3.count" in done.stdout
+
+
 @pytest.mark.parametrize("isolate", [False, True])
 def test_a_string_parameter_reaches_the_fmu(c_fmus, isolate):
     from hydraulic_vsc.master.isolated import IsolatedFMU

@@ -43,11 +43,13 @@ def compile_plant(package):
     for name in MODULES:
         source = Path(package) / f"{name}.py"
         c_file = source.with_suffix(".c")
-        # cpow: err ** -0.2 of a C double stays a double (err >= 0), as Python's float power gives
+        # cpow: err ** -0.2 of a C double stays a double (err >= 0), as Python's float power gives;
+        # -fno-builtin-pow: x ** 2 stays libm's pow(x, 2.0), as Python's float power calls it (gcc would
+        # make it x * x, which differs from glibc's pow in the last bit now and then)
         steps = ([sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "cpow=True", str(source), "-o",
                   str(c_file)],
-                 ["gcc", "-shared", "-fPIC", "-O2", "-fno-strict-aliasing", f"-I{include}", str(c_file), "-o",
-                  str(source.with_name(name + suffix))])
+                 ["gcc", "-shared", "-fPIC", "-O2", "-fno-strict-aliasing", "-fno-builtin-pow", f"-I{include}",
+                  str(c_file), "-o", str(source.with_name(name + suffix))])
         for cmd in steps:
             done = subprocess.run(cmd, capture_output=True, text=True)
             if done.returncode != 0:

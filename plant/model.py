@@ -8,7 +8,7 @@ Input: the valve command u [1], held constant over each call of `HydraulicActuat
 """
 import math
 
-from .integrator import DormandPrince
+from .integrator import DormandPrince, System
 from .parameters import PlantParameters
 
 DESCRIPTION = "Electro-hydraulic actuator (valve, two chambers, piston, spring load), eqs (1)-(6) and Table 1"
@@ -54,38 +54,49 @@ def spool_target(p: PlantParameters, u: float) -> float:
     return min(max(p.k_sp * u, -p.x_sp_max), p.x_sp_max)
 
 
-def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True, stuck: bool = False):
+class RightHandSide(System):
     """dy/dt as a function of the state alone, for the command u held: eqs (1), (4), (5), (6).
 
-    The parameters are bound once, as locals, because the integrator calls this about fifteen times
-    per 3 ms exchange step. A chamber at the cavitation pressure p_cav does not fall further: its
+    The parameters are bound once, as attributes, because the integrator calls `derivatives` about fifteen
+    times per 3 ms exchange step. A chamber at the cavitation pressure p_cav does not fall further: its
     pressure derivative is cut to zero (the vapour volume that would form is not modelled). The spool
     heads for spool_target(p, u) with time constant tau; with valve_dynamics False it is there at once
     (the caller sets x_sp) and its derivative is zero, as it is for a stuck spool, which stays where it is.
     """
-    g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
-    A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a, p.p_s, p.p_e, p.dp_lam
-    c_i, c_o, spool, tau, p_cav = p.beta / p.V_i, p.beta / p.V_o, spool_target(p, u), p.tau, p.p_cav
-    moving = valve_dynamics and not stuck
 
-    def rhs(y):
-        x, v, p_i, p_o, x_sp = y
-        q_i, q_o = _orifices(g, x_sp, p_i, p_o, p_s, p_e, dp_lam)
-        dp_i, dp_o = c_i * (q_i - A_i * v), c_o * (-q_o + A_o * v)
-        if p_i <= p_cav and dp_i < 0.0:   # cavitation: a chamber stretched at p_cav holds its pressure
+    def __init__(self, p: PlantParameters, u: float, valve_dynamics: bool = True, stuck: bool = False):
+        self.g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
+        self.A_i, self.A_o, self.d, self.k_e, self.x_e, self.m_a = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a
+        self.p_s, self.p_e, self.dp_lam, self.p_cav = p.p_s, p.p_e, p.dp_lam, p.p_cav
+        self.c_i, self.c_o, self.spool, self.tau = p.beta / p.V_i, p.beta / p.V_o, spool_target(p, u), p.tau
+        self.moving = valve_dynamics and not stuck
+
+    def derivatives(self, x, v, p_i, p_o, x_sp):
+        """(dx/dt, dv/dt, dp_i/dt, dp_o/dt, dx_sp/dt) at the state (x, v, p_i, p_o, x_sp)."""
+        q_i, q_o = _orifices(self.g, x_sp, p_i, p_o, self.p_s, self.p_e, self.dp_lam)
+        dp_i, dp_o = self.c_i * (q_i - self.A_i * v), self.c_o * (-q_o + self.A_o * v)
+        if p_i <= self.p_cav and dp_i < 0.0:   # cavitation: a chamber stretched at p_cav holds its pressure
             dp_i = 0.0
-        if p_o <= p_cav and dp_o < 0.0:
+        if p_o <= self.p_cav and dp_o < 0.0:
             dp_o = 0.0
         return (v,
-                ((A_i * p_i - A_o * p_o) - d * v - k_e * (x - x_e)) / m_a,
+                ((self.A_i * p_i - self.A_o * p_o) - self.d * v - self.k_e * (x - self.x_e)) / self.m_a,
                 dp_i,
                 dp_o,
-                (spool - x_sp) / tau if moving else 0.0)
-    return rhs
+                (self.spool - x_sp) / self.tau if self.moving else 0.0)
+
+    def __call__(self, y):
+        """dy/dt at the state y, a sequence (x, v, p_i, p_o, x_sp), for solvers that hold it as one."""
+        return self.derivatives(y[0], y[1], y[2], y[3], y[4])
+
+
+def rhs_of(p: PlantParameters, u: float, valve_dynamics: bool = True, stuck: bool = False) -> RightHandSide:
+    """dy/dt for the command u held, a function of the state y alone (see RightHandSide)."""
+    return RightHandSide(p, u, valve_dynamics, stuck)
 
 
 def derivatives(p: PlantParameters, y, u: float, valve_dynamics: bool = True, stuck: bool = False):
-    """dy/dt for state y under command u (see rhs_of)."""
+    """dy/dt for state y under command u (see RightHandSide)."""
     return rhs_of(p, u, valve_dynamics, stuck)(y)
 
 

@@ -1,6 +1,10 @@
 """The plant FMU's compiled kernel (hydraulic_vsc.compiled: plant/model.py and integrator.py through Cython
 and gcc): the FMU says which kernel it carries, and its numbers are the Python plant's. test_plant's
 test_fmu_matches_model compares the session's plant FMU with the Python module bit for bit as well."""
+import subprocess
+import sys
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -31,3 +35,50 @@ def test_compiled_and_python_plant_fmus_give_the_same_numbers(fmu_dir, tmp_path)
         a, b = ours[name], theirs[name]
         span = np.ptp(b) or 1.0
         assert np.max(np.abs(a - b)) <= 1e-12 * span, name
+
+
+# Runs the same plants through the FMU's kernel (hvsc_model.plant, from the unzipped FMU on sys.path) and the
+# Python module, and prints the count of states compared; exits non-zero at the first that differs in a bit.
+_SAME_BITS = r"""
+import math, sys
+sys.path.insert(0, sys.argv[1])
+import hvsc_model.plant as fmu_kernel
+import hydraulic_vsc.plant as python_kernel
+assert fmu_kernel.kernel() == "compiled" and python_kernel.kernel() == "Python"
+cases = [(dict(), True, 1e-6, 0.003), (dict(), False, 1e-4, 0.003), (dict(), True, 1e-9, 0.001),
+         (dict(p_s=3e6, k_e=0.0), True, 1e-6, 0.02), (dict(beta=2e10), True, 1e-6, 0.003),
+         (dict(m_a=500.0, k_e=0.0, d=0.0), False, 1e-6, 0.003), (dict(m_a=500.0, k_e=0.0, d=0.0), True, 1e-6, 0.003)]
+compared = cavitated = 0
+for params, valve_dynamics, tol, h in cases:
+    plants = [k.HydraulicActuator(k.PlantParameters(**params), valve_dynamics=valve_dynamics, tolerance=tol)
+              for k in (fmu_kernel, python_kernel)]
+    for n in range(1000):
+        # a sine with bursts to the valve's limit; the heavy load coasts against a closed valve
+        u = 2 * math.sin(n / 5) + (n % 37 < 5) * 8
+        if params.get("m_a"):
+            u = 10.0 if n < 60 else (-10.0 if n < 62 else 0.0)
+        for m in plants:
+            m.stuck = n == 120 and valve_dynamics or m.stuck
+            m.set_command(u)
+            m.advance(h)
+        a, b = plants
+        if (a.y, a.outputs, a._solver.h) != (b.y, b.outputs, b._solver.h):
+            sys.exit(f"{params} {valve_dynamics} {tol} {h}: step {n} differs: {a.y} against {b.y}")
+        compared += 1
+        cavitated += min(b.y[2], b.y[3]) <= b.params.p_cav
+print(compared, cavitated)
+"""
+
+
+@pytest.mark.skipif(not COMPILES, reason="no Cython or gcc: the plant FMU carries the Python kernel only")
+def test_the_fmus_kernel_is_the_python_module_to_the_bit(fmu_dir, tmp_path):
+    """States, outputs and the remembered step size, at every step of plants that reach the valve's limits,
+    cavitate, stick, run stiff or at tight and loose tolerances: the compiled kernel does the Python kernel's
+    floating-point operations in the same order (a sum reassociated, or x ** 2 made x * x by gcc, shows here)."""
+    with zipfile.ZipFile(fmu_dir / "HydraulicActuator.fmu") as z:
+        z.extractall(tmp_path, [n for n in z.namelist() if n.startswith("resources/hvsc_model/")])
+    done = subprocess.run([sys.executable, "-c", _SAME_BITS, str(tmp_path / "resources")], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    compared, cavitated = map(int, done.stdout.split())
+    assert compared == 7 * 1000 and cavitated > 0

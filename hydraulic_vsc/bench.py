@@ -224,13 +224,17 @@ def _budget_lines(m):
     calls = m.calls
     # per step, gauss-seidel: controller setReal, getReal, doStep; plant setReal, getReal, doStep, getReal
     fmi = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
-    rest = m.per_step - fmi - m.plant_us - m.law_us
+    rest = m.per_step - fmi - m.law_us
+    if "compiled" in m.kernel:   # the module timed here is the Python one: the FMU's kernel is not separable
+        plant = [f"  plant integration (the FMU's compiled kernel) and the rest, together  {rest:7.1f} us",
+                 f"  (the Python module alone, the no-compiler fallback: {m.plant_us:.1f} us)"]
+    else:
+        plant = [f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {m.plant_us:7.1f} us",
+                 f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest - m.plant_us:7.1f} us"]
     return ["where an exchange step's time goes (gauss-seidel, two FMUs):",
-            f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {m.plant_us:7.1f} us",
             f"  control law (module)                                        {m.law_us:7.1f} us",
             f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
-            f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us",
-            f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest:7.1f} us", ""]
+            f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us", *plant, ""]
 
 
 def _plant_lines(m):

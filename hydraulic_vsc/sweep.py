@@ -11,6 +11,7 @@ and the GIL would serialise threads anyway.
 """
 import csv
 import dataclasses
+import hashlib
 import itertools
 import math
 import multiprocessing
@@ -111,17 +112,32 @@ _SYSTEM = {}   # this worker's system, by what defines it: its FMUs opened once,
 def _system(scenario, fmus, isolation):
     """The CoSimulation of the sweep's system in this worker: made at its first run, then reused, so a run
     neither rereads the model descriptions nor checks the connections again (the FMUs stay unzipped too,
-    see master.fmu). A changed FMU file or another system makes a new one."""
-    key = pickle.dumps((sorted((k, str(v), os.stat(v).st_mtime_ns) for k, v in fmus.items()), scenario.connections,
-                        scenario.signals, str(scenario.folder), scenario.names, scenario.events, isolation))
+    see master.fmu). A changed FMU file (its content's digest, not its time stamp: a copy keeps the time) or
+    another system makes a new one."""
+    key = pickle.dumps((sorted((k, str(v), _digest(v)) for k, v in fmus.items()), scenario.connections,
+                        scenario.signals, str(scenario.folder), scenario.names, scenario.events,
+                        scenario.feedthrough, scenario.inputs, isolation))
     if key not in _SYSTEM:
         _SYSTEM.clear()
         _SYSTEM[key] = CoSimulation(fmus, scenario.connections, scenario.signals, folder=scenario.folder,
-                                    names=scenario.names, events=scenario.events, **isolation)
+                                    names=scenario.names, events=scenario.events, feedthrough=scenario.feedthrough,
+                                    inputs=scenario.inputs, **isolation)
     system = _SYSTEM[key]
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
     return system
+
+
+_DIGESTS = {}   # (path, size, time stamp) -> the digest of the FMU file's bytes
+
+
+def _digest(path):
+    """A digest of the file's bytes, read again only when its size or time stamp changes."""
+    stat = os.stat(path)
+    mark = (str(path), stat.st_size, stat.st_mtime_ns)
+    if mark not in _DIGESTS:
+        _DIGESTS[mark] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return _DIGESTS[mark]
 
 
 def _run_point(task):
@@ -134,7 +150,9 @@ def _run_point(task):
         system = _system(scenario, fmus, isolation)
         system.parameters = system.checked({**parameters, **settings})
         results = system.run(options.get("step", scenario.step), options.get("stop_time", scenario.stop_time),
-                             scenario.start_time, options.get("coupling", scenario.coupling))
+                             scenario.start_time, options.get("coupling", scenario.coupling),
+                             tolerance=scenario.tolerance, loop_tolerance=scenario.loop_tolerance,
+                             loop_passes=scenario.loop_passes)
     except Interrupted:   # Ctrl-C stops the sweep, not just this run
         _SYSTEM.clear()
         raise
@@ -142,13 +160,16 @@ def _run_point(task):
         results, row["status"], row["error"] = e.results, "failed", str(e)
     except CosimError as e:
         row["status"], row["error"] = "failed", str(e)
+    except BaseException:   # a surprise (a bug, an OSError): no system is kept after it
+        _SYSTEM.clear()
+        raise
     if row["status"] != "ok":
         _SYSTEM.clear()   # a failed FMU starts the next run afresh
     if results is not None and len(results.time):
         api.write_csv(results, out)
     else:
         row["file"] = ""
-    if row["status"] == "ok":
+    if row["status"] == "ok" and metrics.applies(results):   # a system of other FMUs has no metrics
         try:
             row.update(metrics.of_results(results, window))
         except CosimError as e:

@@ -67,6 +67,19 @@ def test_a_rebuilt_fmu_runs_its_new_code_and_sys_path_stays(tmp_path):
     assert "lazy_part" in sys.modules   # imported by do_step with the folder off sys.path
 
 
+def test_the_users_own_modules_of_the_same_names_survive_a_run(tmp_path, monkeypatch):
+    """A script's own `versioned`, imported before, is the script's again after a run of an FMU that bundles a
+    module of that name, and the FMU still gets its own (y)."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "versioned.py").write_text("VALUE = 'mine'\n")
+    monkeypatch.syspath_prepend(str(mine))
+    monkeypatch.delitem(sys.modules, "versioned", raising=False)
+    import versioned
+    assert outputs({"a": build_version(tmp_path / "fmu", 3, 30)}) == {"a.y": 3.0, "a.z": 30.0}
+    assert sys.modules["versioned"] is versioned and versioned.VALUE == "mine"
+
+
 def test_two_fmus_with_the_same_module_names_import_their_own(tmp_path):
     one, two = build_version(tmp_path / "one", 1, 10), build_version(tmp_path / "two", 2, 20)
     got = outputs({"a": one, "b": two})

@@ -263,3 +263,20 @@ def test_run_fmu_takes_fmpys_default_step(c_fmus, tmp_path, experiment, step, ro
     for name in OUTPUTS:
         assert_close(ours[f"Typed.{name}"], theirs[name].astype(float), name)
     assert ours["Typed.count"][-1] == rows - 1   # count += n = 1 at every step
+
+
+def test_a_sweep_runs_each_point_as_api_run_does(c_fmus, tmp_path):
+    """A sweep's worker keeps its system between runs; each run still gets the scenario's input table, the
+    tolerance given to the sweep (Typed outputs what setupExperiment received) and its point's parameter."""
+    from hydraulic_vsc import sweep
+    table = tmp_path / "Typed_in.csv"
+    table.write_text(TABLE)
+    sc = api.fmu_scenario(c_fmus["Typed"], table)
+    rows, _ = sweep.run(sc, vary={"Typed.scale": ["2", "3"]}, out_dir=tmp_path / "s", workers=1, tolerance=1e-3)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for row, scale in zip(rows, (2.0, 3.0)):
+        swept = api.read_csv(tmp_path / "s" / row["file"])
+        direct = api.run(sc, set={"Typed.scale": scale}, tolerance=1e-3)
+        assert swept["Typed.tolerance"][-1] == 1e-3 and np.ptp(direct["Typed.r_sum"]) > 0
+        for name in direct.names():
+            assert np.array_equal(swept[name], direct[name]), name

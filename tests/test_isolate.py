@@ -173,6 +173,6 @@ def test_a_sweep_with_isolate_records_the_segfault_and_goes_on(tmp_path, faulty)
     import csv
     with open(tmp_path / "sw" / "table.csv") as f:
         rows = list(csv.DictReader(f))
-    assert [r["status"] for r in rows] == ["no metrics", "failed", "no metrics"]   # no F_d: no step metrics
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]   # no F_d: no metrics, and no complaint
     assert "(killed by SIGSEGV) during doStep at t = 0.05 s" in rows[1]["error"]
     assert len((tmp_path / "sw" / "runs" / "run-002.csv").read_text().splitlines()) == 1 + 101   # after the crash

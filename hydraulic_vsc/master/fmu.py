@@ -41,7 +41,7 @@ def _callbacks():
     return _CALLBACKS[0]
 
 
-_EXTRACTED = {}   # (path, size, mtime) -> the folder an FMU was unzipped to in this process
+_EXTRACTED = {}   # (path, size, mtime, guid) -> the folder an FMU was unzipped to in this process
 
 
 def _extracted(path, md):
@@ -49,7 +49,7 @@ def _extracted(path, md):
     worker then instantiate afresh without unzipping again (an FMU that may be instantiated only once per
     process gets a folder of its own each time). The folders go when the process exits."""
     stat = path.stat()
-    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns, md.guid)   # a rebuild may keep size and time
     once = getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False)
     if key not in _EXTRACTED or once:
         folder = str(unzip_to_temp(path, f"hvsc_{path.stem}_", "FMU"))

@@ -8,8 +8,12 @@ into sys.modules, which all FMUs of a process share. Around each instantiation (
   FMU makes later (inside do_step, say) still finds its own modules;
 - a module of one of the folder's names that was loaded from anywhere else (another FMU with the same
   module names, the same model unzipped to another folder, a user's module) leaves sys.modules first, so
-  the FMU imports its own code, never a stale copy; the folder's modules are kept, and put back at its
-  next instantiation, so a sweep's runs do not import them again.
+  the FMU imports its own code, never a stale copy; a user's module so shadowed comes back after the
+  instantiation; the folder's modules are kept, and put back at its next instantiation, so a sweep's runs
+  do not import them again. (A module the FMU first imports later, in do_step, stays in sys.modules: taking
+  the FMU's modules out when its instance is freed made libcosim's in-process pythonfmu instances crash.)
+- the finder serves a name to code that is not the FMU's only during the instantiation (pythonfmu's C++
+  imports the script), so a user's module of the same name is found as usual at any other time.
 Only folders with a resources/ subfolder are touched: for an FMU without Python this is a no-op.
 What two FMUs with the same module names, alive at once, import after their instantiation is the one
 sys.modules entry (the first import is served from the importer's own folder).
@@ -22,6 +26,7 @@ from collections import OrderedDict
 _NAMES = {}          # resources folder -> the top-level module names it provides
 _KEPT = {}           # resources folder -> {module name: module} loaded from it
 _LIVE = OrderedDict()   # resources folder -> live instances; the most recently instantiated last
+_INSTANTIATING = [None]   # the resources folder between entering() and left()
 
 
 def top_level_names(folder):
@@ -73,7 +78,11 @@ class _LiveFolders:
                 if here.startswith(folder + os.sep):
                     return importlib.machinery.PathFinder.find_spec(name, [folder])
             frame = frame.f_back
-        return importlib.machinery.PathFinder.find_spec(name, [having[0]])
+        # no code of an FMU asks: only the instantiation's own imports (the script, from pythonfmu's C++) are
+        # served, so a user's module of the same name is found as usual at any other time
+        if _INSTANTIATING[0] in having:
+            return importlib.machinery.PathFinder.find_spec(name, [_INSTANTIATING[0]])
+        return None
 
 
 def entering(unzipped):
@@ -83,10 +92,10 @@ def entering(unzipped):
         return None
     if folder not in _NAMES:
         _NAMES[folder] = top_level_names(folder)
-    for name in _of(_NAMES[folder]):
-        if not _loaded_from(sys.modules[name], folder):
-            del sys.modules[name]
+    removed = {name: sys.modules.pop(name) for name in _of(_NAMES[folder])
+               if not _loaded_from(sys.modules[name], folder)}
     sys.modules.update(_KEPT.get(folder, {}))
+    _INSTANTIATING[0] = folder
     # the folder being instantiated is the most recent: its names are its own, whatever else lives
     _LIVE[folder] = _LIVE.get(folder, 0)
     _LIVE.move_to_end(folder)
@@ -94,7 +103,7 @@ def entering(unzipped):
         at = sys.meta_path.index(importlib.machinery.PathFinder) \
             if importlib.machinery.PathFinder in sys.meta_path else len(sys.meta_path)
         sys.meta_path.insert(at, _LiveFolders)
-    return folder, list(sys.path)
+    return folder, list(sys.path), removed
 
 
 def left(token, instantiated):
@@ -102,10 +111,15 @@ def left(token, instantiated):
     released(), None if there is nothing to release."""
     if token is None:
         return None
-    folder, path = token
+    folder, path, removed = token
+    _INSTANTIATING[0] = None
     inside = os.path.dirname(folder) + os.sep
     sys.path[:] = [p for p in sys.path if p in path or not os.path.abspath(p).startswith(inside)]
     _KEPT[folder] = {k: sys.modules[k] for k in _of(_NAMES[folder]) if _loaded_from(sys.modules[k], folder)}
+    # the modules of the user's that the instantiation shadowed come back (another FMU folder's stay out:
+    # that folder puts them back itself at its next instantiation)
+    sys.modules.update({name: module for name, module in removed.items()
+                        if not any(_loaded_from(module, other) for other in _NAMES)})
     if not instantiated:
         if not _LIVE[folder]:   # no live instance of its own: entering() put it there for the instantiation
             del _LIVE[folder]

@@ -152,6 +152,13 @@ def python_config(wrapper):
     return text
 
 
+def kernel_of(fmu):
+    """The plant kernel an FMU says it carries (its generationTool's "plant kernel ..."), or "" if none."""
+    with zipfile.ZipFile(fmu) as z:
+        found = re.search(rb'generationTool="[^"]*; plant kernel ([^"]*)"', z.read("modelDescription.xml"))
+    return found[1].decode() if found else ""
+
+
 def add_shim(built, out, model, tmp, kernel=None):
     """Copy the FMU `built` to `out` with fmu_src/shim/hvsc_shim.c as its linux64 binary, in front of
     pythonfmu's (renamed <model>_pythonfmu.so), so that C and C++ hosts can load it (see the shim); `kernel`,

@@ -21,7 +21,8 @@ from .scenario import BASELINE
 
 def cmd_build(args):
     for path, _ in builder.ensure_built(args.out_dir, force=True).values():
-        print(f"built {path}")
+        kernel = builder.kernel_of(path)
+        print(f"built {path}" + (f" (plant kernel: {kernel})" if kernel else ""))
     if args.fmi3:
         for model in builder.FMUS3:
             print(f"built {builder.build(model, args.out_dir, fmi=3)}")
@@ -110,8 +111,8 @@ def cmd_sweep(args):
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
                                 seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress,
-                                executor=client.get_executor() if client else None, resume=args.resume, isolate=args.isolate, timeout=args.timeout,
-                                **solver(args))
+                                executor=client.get_executor() if client else None, resume=args.resume,
+                                isolate=args.isolate, timeout=args.timeout, **solver(args))
     finally:
         if client:
             client.close()

@@ -7,22 +7,23 @@ takes an extension module before a .py of the same name, and only one whose file
 tag (cpython-311-x86_64-linux-gnu): a host with another Python, or a build without Cython or gcc, runs the
 .py files, the same physics, unchanged. `kernel()` in plant/model.py tells which one runs.
 """
-import importlib.util
+import importlib
 import shutil
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
-from .master import CosimError
 
 MODULES = ("integrator", "model")   # of plant/, in the order they import each other
 
 
 def available():
     """(True, what compiles) if Cython and gcc are here, else (False, why not)."""
-    if importlib.util.find_spec("Cython") is None:
-        return False, "no Cython (pip install cython)"
+    try:
+        importlib.import_module("Cython")   # found is not enough: a broken install fails only when imported
+    except Exception as e:
+        return False, f"no Cython ({type(e).__name__}: pip install cython)"
     if shutil.which("gcc") is None:
         return False, "no gcc"
     if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
@@ -45,15 +46,18 @@ def compile_plant(package):
         c_file = source.with_suffix(".c")
         # cpow: err ** -0.2 of a C double stays a double (err >= 0), as Python's float power gives;
         # -fno-builtin-pow: x ** 2 stays libm's pow(x, 2.0), as Python's float power calls it (gcc would
-        # make it x * x, which differs from glibc's pow in the last bit now and then)
+        # make it x * x, which differs from glibc's pow in the last bit now and then); -ffp-contract=off:
+        # no fused multiply-add where the CPU has one, which would round a*b+c once where Python rounds twice
         steps = ([sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "cpow=True", str(source), "-o",
                   str(c_file)],
-                 ["gcc", "-shared", "-fPIC", "-O2", "-fno-strict-aliasing", "-fno-builtin-pow", f"-I{include}",
-                  str(c_file), "-o", str(source.with_name(name + suffix))])
+                 ["gcc", "-shared", "-fPIC", "-O2", "-fno-strict-aliasing", "-fno-builtin-pow", "-ffp-contract=off",
+                  f"-I{include}", str(c_file), "-o", str(source.with_name(name + suffix))])
         for cmd in steps:
             done = subprocess.run(cmd, capture_output=True, text=True)
-            if done.returncode != 0:
+            if done.returncode != 0:   # the FMU carries the Python kernel, the same physics, and says why
+                for made in Path(package).glob(f"*{suffix}"):
+                    made.unlink()
                 last = (done.stderr or done.stdout).strip().splitlines()
-                raise CosimError(f"cannot compile the plant's {name}.py: {last[-1] if last else cmd[0]}")
+                return f"Python (cannot compile {name}.py: {last[-1] if last else cmd[0]})"
         c_file.unlink()
     return f"compiled (Cython {Cython.__version__}, gcc, {suffix.strip('.').rsplit('.', 1)[0]})"

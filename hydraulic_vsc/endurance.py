@@ -13,8 +13,9 @@ import time
 from pathlib import Path
 
 # the modules a plain `run` must not load: plots, the report, the sweeps, SSP, and what they pull in
-NOT_FOR_RUN = ("matplotlib", "scipy", "hydraulic_vsc.analysis.report", "hydraulic_vsc.analysis.plots",
-               "hydraulic_vsc.sweep", "hydraulic_vsc.ssp")
+# a name here covers the modules whose names begin with it (report: report_figures, report_faults, reporting)
+NOT_FOR_RUN = ("matplotlib", "scipy", "hydraulic_vsc.analysis.report", "hydraulic_vsc.analysis.beyond",
+               "hydraulic_vsc.analysis.plots", "hydraulic_vsc.sweep", "hydraulic_vsc.ssp")
 
 
 def rss():
@@ -93,6 +94,6 @@ def run_imports(build_dir, out):
         name = name.strip()
         if name in ("numpy", "fmpy", "hydraulic_vsc.cli"):
             top[name] = max(top.get(name, 0.0), seconds)
-        if name.split(".")[0] in NOT_FOR_RUN or name in NOT_FOR_RUN:
+        if any(name.startswith(unwanted) for unwanted in NOT_FOR_RUN):
             loaded.append(name)
     return total, top, loaded

@@ -1,6 +1,7 @@
 """The plant FMU's compiled kernel (hydraulic_vsc.compiled: plant/model.py and integrator.py through Cython
 and gcc): the FMU says which kernel it carries, and its numbers are the Python plant's. test_plant's
 test_fmu_matches_model compares the session's plant FMU with the Python module bit for bit as well."""
+import os
 import subprocess
 import sys
 import zipfile
@@ -82,3 +83,17 @@ def test_the_fmus_kernel_is_the_python_module_to_the_bit(fmu_dir, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     compared, cavitated = map(int, done.stdout.split())
     assert compared == 7 * 1000 and cavitated > 0
+
+
+def test_a_broken_cython_gives_the_python_kernel_and_says_why(tmp_path):
+    """Cython that is found but fails to import (a broken install): `build` still makes the plant FMU, with the
+    Python kernel, and prints why."""
+    broken = tmp_path / "site" / "Cython"
+    broken.mkdir(parents=True)
+    (broken / "__init__.py").write_text("raise ImportError('broken on purpose')\n")
+    env = {**os.environ, "PYTHONPATH": str(broken.parent)}
+    done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "build", "--out-dir", str(tmp_path / "b")],
+                          capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert "HydraulicActuator.fmu (plant kernel: Python (no Cython (ImportError" in done.stdout
+    assert build.kernel_of(tmp_path / "b" / "HydraulicActuator.fmu").startswith("Python (no Cython")

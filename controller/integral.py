@@ -25,7 +25,7 @@ otherwise excite the hydraulic mode.
 """
 from typing import NamedTuple
 
-from .law import Command, gamma, xi
+from .law import Command, gamma, velocity_term, xi
 from .parameters import ControllerParameters
 
 
@@ -71,7 +71,7 @@ class IntegralSlidingMode:
         r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
         lag = p.T_f + self.h
         r_f = r if self.r_f is None or lag == 0.0 else (p.T_f * self.r_f + self.h * r) / lag   # backward Euler
-        velocity = p.lambda_v * (p.A_i ** 2 + p.A_o ** 2) * (v + p.T_lead * a)
+        velocity = p.lambda_v * velocity_term(p, v, a)
         rate = p.V_i / p.beta * rate_scale(p) * r_f
         k = p.k_sp * xi(p, p_i, p_o, extending=velocity + rate >= 0.0)
         u_c, u_n = velocity / k, rate / k

@@ -75,12 +75,17 @@ def xi(p: ControllerParameters, p_i: float, p_o: float, extending: bool) -> floa
     return max(value, floor)
 
 
+def velocity_term(p: ControllerParameters, v: float, a: float = 0.0) -> float:
+    """(A_i^2 + A_o^2) v of eq (22) [m5/s], v [m/s] taken T_lead ahead with the acceleration estimate a [m/s2]."""
+    return (p.A_i ** 2 + p.A_o ** 2) * (v + p.T_lead * a)
+
+
 def control(p: ControllerParameters, F: float, F_d: float, v: float, p_i: float, p_o: float,
             a: float = 0.0) -> Command:
     """u of eq (22) from the measured force F [N], velocity v [m/s], pressures p_i, p_o [Pa]; a [m/s2] is
     the acceleration estimate that the option T_lead uses (see ControllerParameters)."""
     sigma = F - F_d
-    equivalent = (p.A_i ** 2 + p.A_o ** 2) * (v + p.T_lead * a)
+    equivalent = velocity_term(p, v, a)
     R = reaching_term(p, sigma)
     k = p.k_sp * xi(p, p_i, p_o, extending=equivalent + R >= 0.0)
     u_c, u_n = equivalent / k, R / k

@@ -93,18 +93,12 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     over the scenario's and the DefaultExperiment's.
     Raises CosimError for bad input, RunFailed (with .results so far) when an FMU fails mid-run.
     """
-    sc = load_scenario(scenario)
-    parameters = {**sc.parameters, **(set or {})}
-    system = CoSimulation(resolve_fmus(sc, swap, build_dir), scaled(sc.connections, scale), sc.signals,
-                          parameters, folder=sc.folder, verbose=verbose, names=merge_names(sc.names, names),
-                          events=sc.events, isolate=isolate, timeout=timeout,
-                          feedthrough={**sc.feedthrough, **(feedthrough or {})}, inputs=sc.inputs)
+    sc = adjusted(load_scenario(scenario), names, scale, feedthrough, tolerance)
+    system = system_of(sc, resolve_fmus(sc, swap, build_dir), {**sc.parameters, **(set or {})}, verbose=verbose,
+                       isolate=isolate, timeout=timeout)
     sink = StreamingCSV(stream_to) if stream_to is not None else None
     try:
-        results = system.run(step if step is not None else sc.step,
-                             stop_time if stop_time is not None else sc.stop_time,
-                             sc.start_time, coupling or sc.coupling, real_time, sink,
-                             tolerance if tolerance is not None else sc.tolerance, sc.loop_tolerance, sc.loop_passes)
+        results = run_system(system, sc, step, stop_time, coupling, real_time, sink)
     except RunFailed as e:
         if sink is not None:
             sink.close(False, str(e))
@@ -118,11 +112,33 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     return results
 
 
+def adjusted(sc, names=None, scale=None, feedthrough=None, tolerance=None):
+    """The scenario with the caller's name maps, connection scaling, stated feedthrough and tolerance over its
+    own (as api.run and sweep.run take them)."""
+    return dataclasses.replace(sc, names=merge_names(sc.names, names), connections=scaled(sc.connections, scale),
+                               feedthrough={**sc.feedthrough, **(feedthrough or {})},
+                               tolerance=tolerance if tolerance is not None else sc.tolerance)
+
+
+def system_of(sc, fmus, parameters=None, **options):
+    """The CoSimulation of a scenario's system with the FMUs `fmus` ({instance: path}); options: verbose,
+    isolate, timeout (CoSimulation)."""
+    return CoSimulation(fmus, sc.connections, sc.signals, parameters, folder=sc.folder, names=sc.names,
+                        events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs, **options)
+
+
+def run_system(system, sc, step=None, stop_time=None, coupling=None, real_time=False, sink=None):
+    """Run `system` (system_of(sc, ...)) as the scenario says, step, stop time and coupling given over its own."""
+    return system.run(step if step is not None else sc.step, stop_time if stop_time is not None else sc.stop_time,
+                      sc.start_time, coupling or sc.coupling, real_time, sink, sc.tolerance, sc.loop_tolerance,
+                      sc.loop_passes)
+
+
 def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):
     """Write a scenario, with its FMUs, as an SSP 1.0 archive (see hydraulic_vsc.ssp); return its path."""
     from . import ssp
     sc = load_scenario(scenario)
-    sc = dataclasses.replace(sc, connections=scaled(sc.connections, scale), names=merge_names(sc.names, names))
+    sc = adjusted(sc, names, scale)
     source = builder.ensure_built(build_dir, ["SignalSource"])["SignalSource"][0]
     return ssp.export(sc, resolve_fmus(sc, swap, build_dir), source, out, parameters=set)
 

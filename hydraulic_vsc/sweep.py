@@ -10,7 +10,6 @@ Runs go to worker processes, not threads: each FMU embeds a Python interpreter s
 and the GIL would serialise threads anyway.
 """
 import csv
-import dataclasses
 import hashlib
 import itertools
 import math
@@ -24,7 +23,7 @@ from pathlib import Path
 from . import api
 from .analysis import metrics
 from .files import atomic_open
-from .master import COUPLINGS, CoSimulation, CosimError, Interrupted, RunFailed, check_time_grid, stop_requested
+from .master import COUPLINGS, CosimError, Interrupted, RunFailed, check_time_grid, stop_requested
 from .master.cosim import check_loop_settings
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
@@ -119,9 +118,7 @@ def _system(scenario, fmus, isolation):
                         scenario.feedthrough, scenario.inputs, isolation))
     if key not in _SYSTEM:
         _SYSTEM.clear()
-        _SYSTEM[key] = CoSimulation(fmus, scenario.connections, scenario.signals, folder=scenario.folder,
-                                    names=scenario.names, events=scenario.events, feedthrough=scenario.feedthrough,
-                                    inputs=scenario.inputs, **isolation)
+        _SYSTEM[key] = api.system_of(scenario, fmus, **isolation)
     system = _SYSTEM[key]
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
@@ -149,10 +146,8 @@ def _run_point(task):
     try:
         system = _system(scenario, fmus, isolation)
         system.parameters = system.checked({**parameters, **settings})
-        results = system.run(options.get("step", scenario.step), options.get("stop_time", scenario.stop_time),
-                             scenario.start_time, options.get("coupling", scenario.coupling),
-                             tolerance=scenario.tolerance, loop_tolerance=scenario.loop_tolerance,
-                             loop_passes=scenario.loop_passes)
+        results = api.run_system(system, scenario, options.get("step"), options.get("stop_time"),
+                                 options.get("coupling"))
     except Interrupted:   # Ctrl-C stops the sweep, not just this run
         _SYSTEM.clear()
         raise
@@ -192,10 +187,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     sc = api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
     fmus = api.resolve_fmus(sc, swap, build_dir)
-    sc = dataclasses.replace(sc, names=api.merge_names(sc.names, names),
-                             connections=api.scaled(sc.connections, scale),
-                             feedthrough={**sc.feedthrough, **(feedthrough or {})},
-                             tolerance=tolerance if tolerance is not None else sc.tolerance)
+    sc = api.adjusted(sc, names, scale, feedthrough, tolerance)
     parameters = {**sc.parameters, **(set or {})}
     check_points(sc, fmus, parameters, points)
     out_dir = Path(out_dir)
@@ -236,8 +228,7 @@ def check_points(sc, fmus, parameters, points):
     for point in points:
         settings, options = split_point(point)
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
-        system = system or CoSimulation(fmus, sc.connections, sc.signals, folder=sc.folder, names=sc.names,
-                                        events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs)
+        system = system or api.system_of(sc, fmus)
         system.checked({**parameters, **settings})
 
 

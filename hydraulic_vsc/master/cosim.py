@@ -73,6 +73,13 @@ def parse_connection(connection):
     return source, dest, scaling
 
 
+def _drive(driven, dest, by):
+    """Record in `driven` {input: what drives it} that `by` drives the input `dest`, which nothing else may."""
+    if dest in driven:
+        raise CosimError(f"{dest} is driven twice ({driven[dest]} and {by})")
+    driven[dest] = by
+
+
 def check_time_grid(step, start_time, stop_time):
     """Number of exchange steps; CosimError for a step <= 0, non-finite times or stop <= start."""
     for label, value in (("step", step), ("start time", start_time), ("stop time", stop_time)):
@@ -121,9 +128,7 @@ class CoSimulation:
         self.source_of = {dest: source for source, dest in self.connections}
         self.signals = {}
         for dest, spec in (signals or {}).items():
-            if dest in driven:
-                raise CosimError(f"{dest} is driven twice ({driven[dest]} and a signal)")
-            driven[dest] = "signal"
+            _drive(driven, dest, "a signal")
             self.signals[dest] = self._signal(dest, spec, folder)
         self.events = self._tables(inputs or {}, folder, driven) + [self._event(event) for event in events or ()]
         self.events.sort(key=lambda e: e[0])
@@ -143,8 +148,7 @@ class CoSimulation:
                                  f"(it connects {', '.join(NUMERIC)})")
             if scaling is not None and family(src) != "Real":
                 raise CosimError(f"{source} -> {dest}: only Real connections take a factor and offset")
-            if dest in driven:
-                raise CosimError(f"{dest} is driven twice ({driven[dest]} and {source})")
+            _drive(driven, dest, source)
             units = unit_of(src), unit_of(dst)
             if scaling is None and None not in units and units[0] != units[1]:
                 hint = self._conversion(source, dest, *units)
@@ -152,7 +156,6 @@ class CoSimulation:
                                  f"connection a factor (and offset): dest = factor * source + offset" +
                                  (f" (their unit definitions say factor {hint[0]:g}, offset {hint[1]:g})"
                                   if hint else ""))
-            driven[dest] = source
             self.connections.append((source, dest))
             if scaling is not None:
                 self.scaling[dest] = scaling
@@ -165,9 +168,7 @@ class CoSimulation:
                 raise CosimError(f"inputs of {instance}: give the path of a CSV table (got {table!r})")
             functions, changes = table_inputs(self.fmus[instance], instance, table, folder)
             for dest, f in functions.items():
-                if dest in driven:
-                    raise CosimError(f"{dest} is driven twice ({driven[dest]} and the table {table})")
-                driven[dest] = f"the table {table}"
+                _drive(driven, dest, f"the table {table}")
                 self.signals[dest] = f
             events += changes
         return events

@@ -293,12 +293,12 @@ def _typed(value, var):
 
 def _loop(stage, ports, index, system):
     """The _Loop of a Stage: the columns its connections carry, and the floor of each one's relative test."""
+    columns = list(index)
     watched = sorted({index[source] for source, _ in stage.connections})
     scales = []
     for i in watched:
-        nominal = getattr(system.variable(list(index)[i]), "nominal", None)
+        nominal = getattr(system.variable(columns[i]), "nominal", None)
         scales.append(abs(float(nominal)) if nominal not in (None, "") and float(nominal) != 0 else 1.0)
-    columns = list(index)
     real = all(family(system.variable(columns[i])) == "Real" for i in watched)
     return _Loop(stage.describe(), ports, watched, scales, real)
 

@@ -50,6 +50,10 @@ def _enumeration_items(var):
     return {item.name: int(item.value) for item in items}
 
 
+def _items_text(items):
+    return ", ".join(f"{name} ({number})" for name, number in items.items())
+
+
 def _out_of_range(value, var):
     """'Int8 (-128 to 127)' if `value` does not fit the variable's type, else None."""
     if var.type == "Float32":
@@ -92,8 +96,7 @@ def parse_value(text_or_value, var):
             value = None
         items = _enumeration_items(var) if kind == "Enumeration" else None
         if items and value not in items.values():
-            raise ValueError(f"{name} is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())} "
-                             f"(got {v!r})")
+            raise ValueError(f"{name} is an Enumeration of {_items_text(items)} (got {v!r})")
         if value is None:
             raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})")
     elif kind == "Real":
@@ -129,8 +132,8 @@ def check_number(value, var):
         raise ValueError(f"is {var.type}: its signal's values must be whole numbers (got {value!r})")
     items = _enumeration_items(var) if kind == "Enumeration" else None
     if items and int(value) not in items.values():
-        raise ValueError(f"is an Enumeration of {', '.join(f'{k} ({i})' for k, i in items.items())}: its "
-                         f"signal's values must be among them (got {value!r})")
+        raise ValueError(f"is an Enumeration of {_items_text(items)}: its signal's values must be among them "
+                         f"(got {value!r})")
     wrong = _out_of_range(value, var) if kind in ("Integer", "Enumeration") else None
     if wrong:
         raise ValueError(f"is {wrong}: its signal's values must be in that range (got {value!r})")

@@ -264,7 +264,7 @@ def _endurance_lines(m):
 
 def _table_lines(m):
     many = m.many
-    return ["", "the issue's table, as measured above:",
+    return ["", "the figures against their targets, as measured above:",
             f"  whole run process             {SPAN / m.whole:6.1f}x real time        target >= 20x",
             f"  stepping loop alone           {SPAN / m.loop:6.1f}x real time        target >= 70x",
             f"  plant FMU / C plant FMU       {m.ours_alone / m.c_alone:6.2f}                    target <= 1.0",

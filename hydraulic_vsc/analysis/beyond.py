@@ -1,5 +1,5 @@
-"""Section 9 of the report, beyond the paper (issue 11): the controller's structure 2 on the rig. Why it works
-(the lag argument of section 4 applied to it), the cases of the issue's table, its margins, a Monte Carlo
+"""Section 9 of the report, beyond the paper: the controller's structure 2 on the rig. Why it works
+(the lag argument of section 4 applied to it), the cases of rig-targets-cases, its margins, a Monte Carlo
 study and the faults of section 8, each against eq (22)."""
 import dataclasses
 import math
@@ -143,7 +143,7 @@ def case_section(run, figures, facts):
     p2 = controller_of(sc, next(r for r in rows if r.get("controller.structure") == 2))
     bands = [r.get("band_time_s") for r in rows if r.get("controller.structure") == 2 and r["status"] == "ok"
              and r.get("band_time_s") is not None and verdict(r) == "meets all"]
-    return ["### The cases of the issue", "The paper's step test (F_d 0 -> 1000 N at 5 s, 3 ms, 10 s), the "
+    return ["### The cases", "The paper's step test (F_d 0 -> 1000 N at 5 s, 3 ms, 10 s), the "
             "controller keeping its nominal constants while the plant changes (`hydraulic-vsc sweep "
             f"{CASES}`; `hydraulic-vsc run {DESIGN} --set plant.k_e=150000` runs one). Targets "
             f"(`hydraulic_vsc.analysis.targets`): {targets.TEXT}. Beside them, what overshoot and the targets do "
@@ -156,7 +156,7 @@ def case_section(run, figures, facts):
             "**What T_r means for structure 2.** Within the boundary layer (|sigma| < phi = "
             f"{fmt(p2.phi)} N) structure 2's ideal motion is sigma' = -(K_sigma/phi) sigma, an exponential approach "
             f"(time constant phi/K_sigma = {1e3 * p2.phi / p2.K_sigma:.0f} ms) that never crosses sigma = 0. The "
-            "issue's metric, the first crossing of sigma = 0 (kept here as the target, not redefined), is therefore "
+            "targets' metric, the first crossing of sigma = 0 (kept here as the target, not redefined), is therefore "
             "made by the loop's lags and by overshoot, not by the reaching law: " +
             (f"on the design model, the most nearly ideal case, F crosses at {fmt(design.get('reaching_time_s'))} s "
              f"only by overshooting {fmt(10 * design.get('overshoot_pct'))} N, having been within 5 % of the step "
@@ -234,7 +234,7 @@ def estimate_text(run, p, h=0.003):
             f"margin at k_e x2 is {round(pm2):d} deg, and the run rings accordingly (the case table: its undershoot, "
             "settling time and damping ratio). A search of the gains made while writing this section (not rerun by "
             "the report: grids of K_sigma 1850-2200 N/s, phi 25-60 N, K_s 4-10 1/s, lambda_v 0.1-0.2, T_f 2-6 ms on "
-            "the linear loop; the 81 sets with at least 30 deg at k_e x2 then run on the issue's cases) found no set "
+            "the linear loop; the 81 sets with at least 30 deg at k_e x2 then run on these cases) found no set "
             "that meets the four targets in every case. The margin needs a small K_s (4-6 1/s in all 81), and then "
             "the doubled plant gain is corrected too slowly for the reaching-time target: at k_e x2 F either "
             "crosses F_d before 0.4 s or, better damped, never crosses it (T_r 'never', the artefact above); the "
@@ -269,7 +269,7 @@ def monte_carlo_section(run, facts):
                                  for k, v in sc.distributions.items())
     facts["monte_carlo"] = shares
     return ["### Monte Carlo", f"Draws (seed {MC_SEED}) of the plant, the same draws for both controllers: {spec} "
-            "(units N/m, Pa, s: k_e x0.4 .. x2.5, beta x0.33 .. x1, tau 15-70 ms, beyond the corners of the issue's "
+            "(units N/m, Pa, s: k_e x0.4 .. x2.5, beta x0.33 .. x1, tau 15-70 ms, beyond the corners of the case "
             f"table, combinations included); `hydraulic-vsc sweep {MONTE_CARLO} --sample {MC_SAMPLES}`. The second "
             f"set (`{MONTE_CARLO_NOISE} --sample {MC_NOISE_SAMPLES}`, the first draws of the same seed) adds the rig's "
             "sensors, RigSensor between plant and controller with white noise of 5 N on the force and 1 mm/s on the "
@@ -344,7 +344,7 @@ def fault_section(run):
 
 def section(run, figures, facts):
     p = controller_of(api.load_scenario(DESIGN))
-    return (["## 9. Beyond the paper: a controller that meets the targets on the rig (issue 11)",
+    return (["## 9. Beyond the paper: a controller that meets the targets on the rig",
              *design_text(p, 0.003)] + case_section(run, figures, facts) + range_section(run) +
             margin_section(run) +
             monte_carlo_section(run, facts) + fault_section(run))
@@ -359,7 +359,7 @@ def summary_line(facts):
     mc = facts.get("monte_carlo", {})
     return [f"- Beyond the paper (section 9): structure 2 (`{DESIGN}`) meets all four targets (reaching time "
             f"0.4-0.6 s, overshoot < 10 %, e_ss < 10 N, chatter < 1 N) in {len(mine) - len(failed)} of {len(mine)} "
-            "cases of issue 11's table" + (f" (not: {'; '.join(failed)})" if failed else "") +
+            "cases of the case table" + (f" (not: {'; '.join(failed)})" if failed else "") +
             f", eq (22) in {sum(ok for _, ok in theirs)} of {len(theirs)}" + ring_text(facts.get("ringing", {})) +
             "; Monte Carlo over k_e x0.4-2.5, beta x0.33-1, tau 15-70 ms: " +
             ", ".join(f"{name} {n} of {total}" for name, (n, total) in mc.items()) + ". Its reaching time is the "

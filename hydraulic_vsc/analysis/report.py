@@ -231,7 +231,7 @@ def remedy_section(run, facts):
 
 # --- 7. the prototype's claims ----------------------------------------------------------------------------
 def prototype_section(run, facts):
-    out = ["## 7. The claims of the quick prototype (issue 3), checked", ""]
+    out = ["## 7. The claims of the quick prototype, checked", ""]
     rows = []
     shares = []
     for form in ("rate", "printed"):

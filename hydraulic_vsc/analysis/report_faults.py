@@ -39,7 +39,7 @@ def fault_verdict(runs):
 
 
 def fault_section(run, figures, facts):
-    out = ["## 8. Faults of the rig (issue 6)",
+    out = ["## 8. Faults of the rig",
            "Each fault of `scenarios/faults/` runs the three laws with the gains of section 1 (a 0.5 s reaching "
            "time by eqs 16, 18, 20) on the design model, with the rig's sensors (the RigSensor FMU) between plant "
            "and controller; F_d steps by 1000 N at 0.5 s. 'peak' is the largest |F - F_d| from the fault's onset, "

@@ -86,12 +86,12 @@ def summary(results, args, elapsed, values):
     return "\n".join(lines)
 
 
-def _progress(done, total, row):
-    width = 30
-    bar = "#" * (width * done // total) + "." * (width - width * done // total)
-    end = "\n" if done == total or not sys.stderr.isatty() else ""
-    print(f"\r[{bar}] {done}/{total} runs" + (f" (run {row['run']} {row['status']})" if row["status"] != "ok" else ""),
-          end=end, file=sys.stderr, flush=True)
+def _progress():
+    """A progress bar for runs (progress.Progress), naming the last run that did not end ok."""
+    from .progress import Progress
+    bar = Progress("run")
+    return lambda done, total, row: bar(done, total, f"run {row['run']} {row['status']}"
+                                        if row["status"] != "ok" else "")
 
 
 def dask_client(address):
@@ -110,20 +110,21 @@ def cmd_sweep(args):
     client = dask_client(args.dask) if args.dask else None
     try:
         rows, table = sweep.run(args.scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
-                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress,
-                                executor=client.get_executor() if client else None, resume=args.resume,
+                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress(),
+                                executor=client.get_executor() if client else None, resume=args.resume, keep_rows=False,
                                 isolate=args.isolate, timeout=args.timeout, **solver(args))
     finally:
         if client:
             client.close()
-    failed = [r for r in rows if r["status"] != "ok"]
-    for r in failed:
+    for r in rows:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
     if args.plot:
         sweep.plot(table, args.plot, title=args.scenario or BASELINE)
-    print(f"{len(rows)} runs, {len(rows) - len(failed)} ok; table in {table}")
+    counts = sweep.tally(table)
+    total, failed = sum(counts.values()), sum(counts.values()) - counts["ok"]
+    print(f"{total} runs, {counts['ok']} ok; table in {table}")
     if failed:
-        raise RunFailed(f"{len(failed)} of {len(rows)} runs failed (see {table})", None)
+        raise RunFailed(f"{failed} of {total} runs failed (see {table})", None)
 
 
 def cmd_plot(args):
@@ -167,7 +168,7 @@ def cmd_validate(args):
 
 def cmd_report(args):
     from .analysis import report   # here, not at the top: it pulls in scipy.optimize, which no other command needs
-    path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress)
+    path = report.write(args.out, workers=args.workers, build_dir=args.build_dir, progress=_progress())
     print(f"wrote {path}")
 
 

@@ -102,7 +102,7 @@ def test_cli_sweep_table_plot_and_exit_status(tmp_path, fmu_dir):
     path = scenario_file(tmp_path)
     done = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--out-dir", "s", "--plot", "s.png", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "2 runs, 2 ok" in done.stdout and "2/2 runs" in done.stderr
+    assert "2 runs, 2 ok" in done.stdout and "2/2" in done.stderr
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = sweep.read_table(tmp_path / "s" / "table.csv")
     assert [r["controller.K_sigma"] for r in rows] == [1500, 3000]
@@ -226,7 +226,8 @@ def test_sigterm_stops_a_sweep_and_keeps_the_table_of_the_runs_done(tmp_path, fm
     assert proc.returncode == 130, err
     assert "interrupted after" in err and "of 400 runs" in err
     rows = sweep.read_table(tmp_path / "s" / "table.csv")
-    assert 1 <= len(rows) < 400 and all(r["status"] == "ok" for r in rows)
+    assert 1 <= len(rows) < 400 and {r["status"] for r in rows} <= {"ok", "not run"}
+    assert [r["run"] for r in rows] == sorted(r["run"] for r in rows) and rows[0]["status"] == "ok"
 
 
 def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):

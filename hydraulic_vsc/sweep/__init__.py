@@ -1,0 +1,117 @@
+"""Parameter sweeps: the grid of runs of one scenario, on all cores or a Dask cluster, into one table of
+settings and metrics.
+
+The grid is the product of the scenario's "sweep" axes (or its list of points) and the axes given here,
+which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run
+options "step", "stop_time", "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a
+run: its settings, status, metrics, error) to table.csv, written as the runs end. A run that fails is
+recorded as failed with its error, and the others go on.
+
+Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
+and the GIL would serialise threads anyway. The modules: points (the grid and its check), task (one run,
+where it runs), execution (the loop over the runs, stopping), table (the writer of runs/ and the table),
+remote (Dask clusters that share nothing with this machine).
+"""
+import csv
+import os
+from collections import Counter
+from pathlib import Path
+
+from .. import api
+from ..master import CosimError, Interrupted, RunFailed
+from . import execution
+from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
+from .table import NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table   # noqa: F401
+
+
+def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
+        window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
+        isolate=False, timeout=None, feedthrough=None, tolerance=None, dask=None, keep_rows=True,
+        writer=ResultWriter):
+    """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
+
+    workers: processes (default: all cores, at most one per run); 1 runs in this process.
+    dask: a distributed.Client: the runs go to its cluster, whose workers need only this project installed
+    (remote.py); the FMUs and the scenario's files travel to them, the results come back here.
+    executor: a concurrent.futures-style executor to run on instead; its workers must see the FMUs' paths.
+    resume: keep the runs that out_dir's table already records as done (same settings, status ok).
+    isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
+    feedthrough, tolerance: as for api.run.
+    keep_rows: False returns only the rows not ok (a large sweep's rows are in the table; see tally).
+    writer: the class that writes the runs and the table (table.ResultWriter's interface).
+    """
+    sc = api.load_scenario(scenario)
+    points = grid(sc, vary, sample, seed)
+    fmus = api.resolve_fmus(sc, swap, build_dir)
+    sc = api.adjusted(sc, names, scale, feedthrough, tolerance)
+    parameters = {**sc.parameters, **(set or {})}
+    check_points(sc, fmus, parameters, points)
+    out_dir = Path(out_dir)
+    try:
+        (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
+    kept = done_before(out_dir, points) if resume else {}
+    isolation = dict(isolate=isolate, timeout=timeout)
+    tasks = ((i, sc, parameters, point, fmus, window, isolation) for i, point in enumerate(points) if i not in kept)
+    todo = len(points) - len(kept)
+    if dask is not None:
+        from . import remote
+        backend = remote.Dask(dask, sc, fmus)
+    elif executor is not None:
+        backend = execution.Executor(executor)
+    else:
+        workers = max(1, min(workers or os.cpu_count() or 1, todo or 1))
+        backend = execution.InProcess() if workers == 1 else execution.Pool(workers)
+    rows = []
+    total = len(points)
+
+    ended = [len(kept)]
+
+    def each(row):
+        ended[0] += 1
+        if keep_rows or row["status"] != "ok":
+            rows.append(row)
+        if progress:
+            progress(ended[0], total, row)
+
+    out = writer(out_dir, list(points[0]), kept)
+    try:
+        with execution.stop_signals():
+            finished, died, stopped = execution.drive(tasks, backend, out, each)
+    finally:
+        table = out.close()
+    rows = sorted(([*kept.values()] if keep_rows else []) + rows, key=lambda r: r["run"])
+    done = len(kept) + finished
+    if died is not None:
+        raise RunFailed(f"a worker process died ({died}); {done} of {total} runs done, table {table} "
+                        f"(sweep --resume goes on)", None)
+    if stopped:
+        raise Interrupted(f"interrupted after {done} of {total} runs; their table is {table} "
+                          f"(sweep --resume goes on)", None)
+    return rows, table
+
+
+def tally(table):
+    """{status: count} of a sweep table, read row by row."""
+    with open(table, newline="") as f:
+        return Counter(row["status"] for row in csv.DictReader(f))
+
+
+def label(row, axes):
+    return ", ".join(f"{name.split('.')[-1]} = {row[name]:g}" if isinstance(row[name], float)
+                     else f"{name.split('.')[-1]} = {row[name]}" for name in axes)
+
+
+def plot(table, path, title=""):
+    """F and sigma against time for every successful run of a sweep table."""
+    from ..analysis import plots
+    table = Path(table)
+    rows = read_table(table)
+    if not rows or not {"status", "file"} <= set(rows[0]):
+        raise CosimError(f"{table} is not a sweep table of this tool (columns run, ..., status, ..., file)")
+    axes = axes_of(rows)
+    runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if r["status"] == "ok"]
+    if not runs:
+        raise CosimError(f"{table}: no successful run to draw")
+    return plots.responses(runs, path, title)

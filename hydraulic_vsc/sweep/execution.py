@@ -1,0 +1,214 @@
+"""Running a sweep's tasks with one loop, whatever runs them (this process, local worker processes, a Dask
+cluster: see remote.py): a bounded number of runs in flight, each result handed to the writer as it
+arrives, and every way of stopping ending the same way.
+
+Stopping. A terminal's Ctrl-C reaches the whole process group, workers included; `kill` reaches one
+process. So workers never stop on a signal themselves: SIGINT or SIGTERM only asks their run to stop after
+its current exchange, the run comes back as not run, and the sweep (the parent decides) then stops every
+run in flight the same way. SIGINT or SIGTERM to the sweep's process does the same; a second one kills the
+runs still going. The runs that finished are in the table, those stopped are marked not run, and
+`--resume` runs them again.
+"""
+import multiprocessing
+import os
+import signal
+import threading
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+
+from ..master import request_stop, stop_requested
+from ..master.results import _STOP
+from .table import NOT_RUN
+from .task import run_point
+
+AHEAD = 10_000   # runs started beyond the earliest unfinished one: bounds the rows the writer holds back
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class WorkerDied(Exception):
+    """A worker process died (an FMU crashed it, or it was killed): the local pool cannot go on."""
+
+
+def not_run(index, why="interrupted"):
+    return {"run": index, "status": NOT_RUN, "error": why}
+
+
+class _Presses:
+    count = 0        # SIGINT/SIGTERM received during this sweep
+    in_run = False   # a run is going in this process (InProcess): a second press interrupts it at once
+
+
+def _press(signum, frame):
+    _Presses.count += 1
+    request_stop()
+    if _Presses.count > 1 and _Presses.in_run:
+        raise KeyboardInterrupt
+
+
+@contextmanager
+def stop_signals():
+    """SIGINT and SIGTERM handled by the sweep while it runs (in the main thread; elsewhere the caller's
+    handling stays)."""
+    _Presses.count = 0
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {sig: signal.signal(sig, _press) for sig in SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+
+
+def drive(tasks, backend, writer, each=None):
+    """Run `tasks` (each (index, ...), in index order) on `backend`, giving each (row, results) to
+    writer.add as it ends, then the row to each(row). Returns (finished count, WorkerDied or None, whether the sweep was stopped)."""
+    tasks = iter(tasks)
+    upcoming = next(tasks, None)
+    in_flight = {}   # future -> run index
+    stopping = asked = False
+    died = None
+    finished = 0
+    try:
+        while True:
+            while not stopping and upcoming is not None and len(in_flight) < backend.slots \
+                    and upcoming[0] - writer.next < AHEAD:
+                in_flight[backend.submit(upcoming)] = upcoming[0]
+                upcoming = next(tasks, None)
+            if not in_flight:
+                break
+            for future in backend.wait(list(in_flight), 0.2):
+                index = in_flight.pop(future)
+                try:
+                    row, results = backend.outcome(future, index)
+                except WorkerDied as e:
+                    died, stopping = died or e, True
+                    row, results = not_run(index, f"a worker process died ({e})"), None
+                writer.add(row, results)
+                finished += row["status"] != NOT_RUN
+                if each:
+                    each(row)
+                stopping = stopping or row["status"] == NOT_RUN   # a worker was told to stop: so is the sweep
+            stopping = stopping or stop_requested() or _Presses.count > 0
+            if stopping and not asked:
+                asked = True
+                backend.interrupt(list(in_flight))
+            if _Presses.count > 1:
+                backend.kill()
+                break
+    except KeyboardInterrupt:
+        backend.kill()
+        stopping = True
+    finally:
+        for index in in_flight.values():
+            writer.add(not_run(index, "interrupted" if died is None else f"a worker process died ({died})"))
+        backend.close()
+    if stopping:
+        _STOP.clear()   # this sweep's stop request is consumed: a later run in the process runs
+    return finished, died, stopping and died is None
+
+
+class InProcess:
+    """Runs in this process, one at a time (workers=1)."""
+    slots = 1
+
+    def submit(self, task):
+        future = Future()
+        _Presses.in_run = True
+        try:
+            future.set_result(run_point(task))
+        except KeyboardInterrupt:   # a second Ctrl-C during the run
+            future.set_result((not_run(task[0]), None))
+        finally:
+            _Presses.in_run = False
+        return future
+
+    def wait(self, futures, timeout):
+        return futures
+
+    def outcome(self, future, index):
+        return future.result()
+
+    def interrupt(self, futures):
+        pass
+
+    def kill(self):
+        pass
+
+    close = kill
+
+
+def _worker_start():
+    """A local worker process: SIGINT and SIGTERM ask its run to stop (see the module's docstring); they were
+    blocked from its start (Pool.submit) so that none finds it without these handlers."""
+    for sig in SIGNALS:
+        signal.signal(sig, lambda signum, frame: request_stop())
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+class Pool:
+    """Local worker processes. spawn, not fork: a forked child would inherit the parent's loaded FMUs and
+    fmpy's logger state."""
+
+    def __init__(self, workers):
+        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=_worker_start)
+        self.slots = 2 * workers   # one queued behind each run keeps every worker busy
+
+    def submit(self, task):
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)   # a worker started here inherits the mask
+        try:
+            return self.pool.submit(run_point, task)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def wait(self, futures, timeout):
+        return wait(futures, timeout, FIRST_COMPLETED).done
+
+    def outcome(self, future, index):
+        if future.cancelled():
+            return not_run(index), None
+        try:
+            return future.result()
+        except BrokenProcessPool as e:
+            raise WorkerDied(e) from None
+
+    def _signal(self, sig):
+        for process in list(self.pool._processes.values()):
+            try:
+                os.kill(process.pid, sig)
+            except (ProcessLookupError, AttributeError, TypeError):
+                pass
+
+    def interrupt(self, futures):
+        for future in futures:
+            future.cancel()   # those not started
+        self._signal(signal.SIGTERM)
+
+    def kill(self):
+        self._signal(signal.SIGKILL)
+
+    def close(self):
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class Executor(Pool):
+    """A concurrent.futures-style executor given by the caller (its workers must see the FMUs' paths)."""
+
+    def __init__(self, executor, slots=None):
+        self.pool = executor
+        self.slots = slots or 2 * (os.cpu_count() or 1)
+
+    def submit(self, task):
+        return self.pool.submit(run_point, task)
+
+    def interrupt(self, futures):
+        for future in futures:
+            future.cancel()
+
+    def kill(self):
+        pass
+
+    close = kill

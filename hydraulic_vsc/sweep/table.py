@@ -1,0 +1,128 @@
+"""Where a sweep's results go: each run's result file under runs/, and the table, one row a run, written as
+the runs end.
+
+The table grows on disk in run order: a row is appended and flushed as soon as every run before it is in,
+so a sweep that is interrupted, or a client that is killed, keeps the rows of the runs that have finished
+(rows that finished ahead of an earlier run still going wait in memory; the executor keeps them few, see
+execution.AHEAD). One writer takes every run's row and columns, whichever executor ran it: another result
+format plugs in by overriding write_run (the run's columns) or the table's start/append/finish.
+"""
+import csv
+from pathlib import Path
+
+from ..analysis import metrics
+from ..master import CosimError
+
+TABLE = "table.csv"
+RUNS = "runs"
+NOT_RUN = "not run"   # the status of a run that was interrupted: --resume runs it again
+
+
+def fields(axes):
+    return ["run", *axes, "status", *metrics.NAMES, "error", "file"]
+
+
+class ResultWriter:
+    """add(row, results) as each run ends, in any order; close() when the sweep ends, however it ends.
+
+    kept: {index: row} of runs an earlier table recorded as done (--resume), written again in their place."""
+
+    def __init__(self, out_dir, axes, kept=None):
+        self.out_dir = Path(out_dir)
+        self.path = self.out_dir / TABLE
+        self.fields = fields(axes)
+        self.waiting = dict(kept or {})   # rows whose turn in the table has not come
+        self.next = 0                     # the run whose row the table needs next
+        self.written = 0
+        self.file = self.writer = None
+        self.start()
+        self._drain()
+
+    def write_run(self, index, results):
+        """The run's result file; returns its path relative to out_dir."""
+        from .. import api
+        name = f"{RUNS}/run-{index:03d}.csv"
+        api.write_csv(results, self.out_dir / name)
+        return name
+
+    def add(self, row, results=None):
+        row["file"] = self.write_run(row["run"], results) if results is not None and len(results.time) else ""
+        self.waiting[row["run"]] = row
+        self._drain()
+
+    def _drain(self):
+        while self.next in self.waiting:
+            self.append(self.waiting.pop(self.next))
+            self.next += 1
+
+    def close(self):
+        """Write the rows still waiting (those after a run that never ended), in run order."""
+        for index in sorted(self.waiting):
+            self.append(self.waiting.pop(index))
+        self.finish()
+        return self.path
+
+    def start(self):
+        try:
+            self.file = open(self.path, "w", newline="")
+        except OSError as e:
+            raise CosimError(f"cannot write {self.path}: {e.strerror or e}") from None
+        self.writer = csv.DictWriter(self.file, self.fields, restval="", extrasaction="ignore")
+        self._guard(self.writer.writeheader)
+
+    def append(self, row):
+        self._guard(lambda: self.writer.writerow({k: ("" if v is None else v) for k, v in row.items()}))
+        self.written += 1
+
+    def finish(self):
+        if self.file is not None:
+            self.file.close()
+            self.file = None
+
+    def _guard(self, action):
+        try:
+            action()
+            self.file.flush()   # a row on disk as soon as it is complete
+        except OSError as e:
+            raise CosimError(f"cannot write {self.path}: {e.strerror or e}") from None
+
+
+def read_table(path):
+    """The rows of a sweep table, numbers as floats and empty cells as None."""
+    def value(text):
+        if text == "" or text is None:
+            return None
+        try:
+            return float(text)
+        except ValueError:
+            return text
+    try:
+        with open(path, newline="") as f:
+            return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    except OSError as e:
+        raise CosimError(f"cannot read sweep table {path}: {e.strerror}") from None
+
+
+def done_before(out_dir, points):
+    """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
+    same settings at the same index and its result file present (a row cut short by a killed client has
+    lost its file cell, so it runs again)."""
+    path = Path(out_dir) / TABLE
+    if not path.is_file():
+        return {}
+    kept = {}
+    for row in read_table(path):
+        i = row.get("run")
+        if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
+            continue
+        i, point = int(i), points[int(i)]
+        same = all(str(row.get(k)) == str(v) or row.get(k) == v for k, v in point.items())
+        if same and row.get("status") == "ok" and row.get("file") and (Path(out_dir) / row["file"]).is_file():
+            kept[i] = {**row, "run": i, **point}
+    return kept
+
+
+def axes_of(rows):
+    """The axis names of a sweep table's rows: the columns between "run" and "status"."""
+    names = list(rows[0]) if rows else []
+    return names[names.index("run") + 1:names.index("status")] if "status" in names else []

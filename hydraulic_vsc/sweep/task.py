@@ -1,0 +1,81 @@
+"""One run of a sweep, where it runs (a worker process, a Dask worker, or the sweep's own process): its
+table row and its columns, given back to the sweep, which writes them (table.ResultWriter).
+
+A worker keeps its system (the FMUs opened, the connections checked) from run to run; a changed FMU file
+or another system makes a new one.
+"""
+import hashlib
+import os
+import pickle
+from pathlib import Path
+
+from .. import api
+from ..analysis import metrics
+from ..master import CosimError, Interrupted, Results, RunFailed
+from .points import split_point
+from .table import NOT_RUN
+
+_SYSTEM = {}   # this worker's system, by what defines it: its FMUs opened once, for all the sweep's runs
+
+
+def _system(scenario, fmus, isolation):
+    """The CoSimulation of the sweep's system in this worker: made at its first run, then reused, so a run
+    neither rereads the model descriptions nor checks the connections again (the FMUs stay unzipped too,
+    see master.fmu). A changed FMU file (its content's digest, not its time stamp: a copy keeps the time) or
+    another system makes a new one."""
+    key = pickle.dumps((sorted((k, str(v), digest(v)) for k, v in fmus.items()), scenario.connections,
+                        scenario.signals, str(scenario.folder), scenario.names, scenario.events,
+                        scenario.feedthrough, scenario.inputs, isolation))
+    if key not in _SYSTEM:
+        _SYSTEM.clear()
+        _SYSTEM[key] = api.system_of(scenario, fmus, **isolation)
+    system = _SYSTEM[key]
+    for fmu in system.fmus.values():
+        fmu.log.clear()   # each run's results carry its own log
+    return system
+
+
+_DIGESTS = {}   # (path, size, time stamp) -> the digest of the file's bytes
+
+
+def digest(path):
+    """A digest (SHA-256, hex) of the file's bytes, read again only when its size or time stamp changes."""
+    stat = os.stat(path)
+    mark = (str(path), stat.st_size, stat.st_mtime_ns)
+    if mark not in _DIGESTS:
+        _DIGESTS[mark] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return _DIGESTS[mark]
+
+
+def run_point(task):
+    """(table row, Results to write or None) of one grid point. A run stopped by a stop request (Ctrl-C,
+    SIGTERM) is recorded as not run, without its rows."""
+    index, scenario, parameters, point, fmus, window, isolation = task
+    settings, options = split_point(point)
+    row = {"run": index, **point, "status": "ok", "error": ""}
+    results = None
+    try:
+        system = _system(scenario, fmus, isolation)
+        system.parameters = system.checked({**parameters, **settings})
+        results = api.run_system(system, scenario, options.get("step"), options.get("stop_time"),
+                                 options.get("coupling"))
+    except Interrupted:
+        _SYSTEM.clear()
+        return {**row, "status": NOT_RUN, "error": "interrupted"}, None
+    except RunFailed as e:
+        results, row["status"], row["error"] = e.results, "failed", str(e)
+    except CosimError as e:
+        row["status"], row["error"] = "failed", str(e)
+    except BaseException:   # a surprise (a bug, an OSError): no system is kept after it
+        _SYSTEM.clear()
+        raise
+    if row["status"] != "ok":
+        _SYSTEM.clear()   # a failed FMU starts the next run afresh
+    if row["status"] == "ok" and metrics.applies(results):   # a system of other FMUs has no metrics
+        try:
+            row.update(metrics.of_results(results, window))
+        except CosimError as e:
+            row["status"], row["error"] = "no metrics", str(e)
+    if results is None or not len(results.time):
+        return row, None
+    return row, Results(results.time, results.columns, results.complete, results.error)   # what is written

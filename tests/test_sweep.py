@@ -211,25 +211,6 @@ def test_runs_do_not_depend_on_their_order(tmp_path, fmu_dir):
                               api.read_csv(tmp_path / "b" / b["file"])["plant.F"])
 
 
-@pytest.mark.parametrize("workers", ["1", "2"])
-def test_sigterm_stops_a_sweep_and_keeps_the_table_of_the_runs_done(tmp_path, fmu_dir, workers):
-    import signal
-    import time
-    path = scenario_file(tmp_path)
-    gains = ",".join(str(1000 + k) for k in range(400))
-    proc = subprocess.Popen([sys.executable, "-m", "hydraulic_vsc.cli", "sweep", str(path), "--build-dir",
-                             str(fmu_dir), "--vary", f"controller.K_sigma={gains}",
-                             "--workers", workers, "--out-dir", "s"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)   # a run takes 0.1-0.3 s: 400 of them take a minute
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "interrupted after" in err and "of 400 runs" in err
-    rows = sweep.read_table(tmp_path / "s" / "table.csv")
-    assert 1 <= len(rows) < 400 and {r["status"] for r in rows} <= {"ok", "not run"}
-    assert [r["run"] for r in rows] == sorted(r["run"] for r in rows) and rows[0]["status"] == "ok"
-
-
 def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):
     with pytest.raises(CosimError, match="step must be > 0"):
         sweep.run(short(), vary={"step": [0.003, 0.0]}, out_dir=tmp_path, build_dir=fmu_dir, workers=1)

@@ -220,11 +220,40 @@ def entry():
     The project's FMUs built with gcc present carry a shim that calls the finalizer in the right order;
     FMUs built without it, or another tool's pythonfmu FMUs, do not. Everything the command writes is
     written and closed by this point."""
-    code = main()
+    try:
+        try:
+            code = main()
+        except SystemExit as e:   # argparse's --help and errors: their output is flushed below too
+            code = e.code if isinstance(e.code, int) else 0 if e.code is None else 1
+        sys.stdout.flush()
+    except BrokenPipeError:
+        code = broken_pipe()
     atexit._run_exitfuncs()   # Python's own exit handlers (the unzipped FMUs' folders go), not the C teardown
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:
+            quiet(stream)
     os._exit(code)
+
+
+SIGPIPE_STATUS = 128 + 13   # what the shell reports for a writer killed by SIGPIPE (`yes | head`), as git gives
+
+
+def broken_pipe():
+    """The reader of stdout went away (`hydraulic-vsc info X.fmu | head -3`): end quietly, as Unix tools do,
+    with the shell's status for SIGPIPE, 141, so that `set -o pipefail` still tells that the output was cut.
+    Whatever the command wrote to files is complete: the pipe breaks only when stdout is written to."""
+    quiet(sys.stdout)
+    return SIGPIPE_STATUS
+
+
+def quiet(stream):
+    """Send what is left of `stream` (and anything written to it later) to /dev/null: Python would otherwise
+    fail again flushing it."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, stream.fileno())
+    os.close(devnull)
 
 
 if __name__ == "__main__":

@@ -150,7 +150,10 @@ class FMU:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
         self.log.append((label, message))
         if self.verbose:
-            print(f"[{self.instance}] {label}: {message}", flush=True)
+            try:
+                print(f"[{self.instance}] {label}: {message}", flush=True)
+            except BrokenPipeError:   # the reader went away: the run goes on, the CLI ends quietly after it
+                self.verbose = False
 
     def instantiate(self, start_time, stop_time, tolerance=None):
         """Instantiate and set up the experiment; tolerance: the relative tolerance for setupExperiment

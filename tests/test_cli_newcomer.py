@@ -1,0 +1,49 @@
+"""The command line as a new user meets it, through the real CLI in subprocesses: pipes closed early, corrupt
+archives, output paths, messages and the conveniences of a mature tool."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+CLI = [sys.executable, "-m", "hydraulic_vsc.cli"]
+
+
+def cli(*args, cwd, **kwargs):
+    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=300, **kwargs)
+
+
+def into_closed_pipe(args, cwd):
+    """Run the CLI with stdout a pipe whose reader has already gone: every write to stdout fails (EPIPE),
+    as it does when `head` has exited."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        return subprocess.run([*CLI, *map(str, args)], stdout=write, stderr=subprocess.PIPE, text=True, cwd=cwd,
+                              timeout=300)
+    finally:
+        os.close(write)
+
+
+def test_every_command_ends_quietly_when_its_reader_goes(tmp_path, fmu_dir):
+    plant = fmu_dir / "HydraulicActuator.fmu"
+    short = ["--build-dir", fmu_dir, "--stop-time", "5.4"]
+    assert cli("run", *short, "--out", "r.csv", cwd=tmp_path).returncode == 0
+    for args in (["info", plant], ["validate", plant], ["run", *short, "--out", "p.csv"], ["plot", "r.csv"],
+                 ["export-ssp", "--build-dir", fmu_dir, "--out", "s.ssp"],
+                 ["sweep", "--build-dir", fmu_dir, "--vary", "stop_time=5.4", "--vary", "controller.K_sigma=1000,2000",
+                  "--workers", "1"]):
+        done = into_closed_pipe(args, tmp_path)   # stderr keeps what goes there (sweep's progress), no more
+        assert done.returncode == 141 and "Error" not in done.stderr and "Traceback" not in done.stderr, args
+    done = into_closed_pipe(["--help"], tmp_path)   # argparse drops its own write's error: status 0
+    assert (done.returncode, done.stderr) == (0, "")
+    assert (tmp_path / "p.csv").read_text().count("\n") == 1 + 1801   # header and rows: the file is whole
+
+
+def test_a_real_pipe_into_head_is_quiet_every_time(tmp_path, fmu_dir):
+    for _ in range(8):   # the reader exits before or after the writer's flush: both must be quiet
+        done = subprocess.run(["bash", "-c", f"set -o pipefail; {' '.join(CLI)} info "
+                               f"{fmu_dir / 'HydraulicActuator.fmu'} | head -1"],
+                              capture_output=True, text=True, cwd=tmp_path, timeout=60)
+        assert done.returncode in (0, 141) and done.stderr == ""
+        assert done.stdout.startswith("HydraulicActuator (FMI 2.0")

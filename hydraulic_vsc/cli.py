@@ -14,7 +14,7 @@ from pathlib import Path
 from . import api, build as builder
 from .analysis import metrics, targets
 from .cli_args import parser, solver, system
-from .files import atomic_open
+from .files import atomic_open, check_output_file, check_output_folder
 from .master import CosimError, Interrupted, RunFailed, request_stop
 from .scenario import BASELINE
 
@@ -189,11 +189,24 @@ def _stop(signum, frame):
 _stop.requested = False
 
 
+def check_outputs(args):
+    """Every path a command will write, checked before anything runs (or builds): the option names are the
+    same in every command. A build folder only has to be a folder: its FMUs may all be there, fresh."""
+    for key in ("out", "metrics", "plot"):
+        if getattr(args, key, None):
+            check_output_file(getattr(args, key), f"--{key}")
+    if getattr(args, "out_dir", None):
+        check_output_folder(args.out_dir, "--out-dir")
+    if getattr(args, "build_dir", None):
+        check_output_folder(args.build_dir, "--build-dir", probe=False)
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _stop)
     try:
+        check_outputs(args)
         {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
          "export-ssp": cmd_export_ssp, "validate": cmd_validate, "bench": cmd_bench,
          "info": cmd_info}[args.command](args)

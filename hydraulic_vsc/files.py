@@ -2,12 +2,47 @@
 name is never half-written."""
 import csv
 import os
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from .master import CosimError
+
+
+def check_output_file(path, label):
+    """CosimError (one line) unless a file can be written at `path`: its folder exists and takes a new file
+    (tried: permissions alone do not tell, e.g. for root on a read-only mount), and `path` is not a folder."""
+    path = Path(path)
+    if path.is_dir():
+        raise CosimError(f"{label} {path}: is a folder; give a file name")
+    _writable(path.parent, label, path)
+
+
+def check_output_folder(path, label, probe=True):
+    """CosimError unless `path` is a folder, or can be made one (its first existing parent is a folder that
+    takes a new file, tried with probe)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CosimError(f"{label} {path}: is a file, not a folder")
+    existing = next(p for p in (path, *path.parents) if p.exists() or p == Path(p.anchor or "."))
+    if probe:
+        _writable(existing, label, path)
+
+
+def _writable(folder, label, path):
+    folder = Path(folder) if str(folder) else Path(".")
+    if not folder.exists():
+        raise CosimError(f"{label} {path}: the folder {folder} does not exist")
+    if not folder.is_dir():
+        raise CosimError(f"{label} {path}: {folder} is not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".hvsc-probe-", dir=folder)
+    except OSError as e:
+        raise CosimError(f"{label} {path}: cannot write in {folder} ({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 @contextmanager

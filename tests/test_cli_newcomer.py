@@ -47,3 +47,25 @@ def test_a_real_pipe_into_head_is_quiet_every_time(tmp_path, fmu_dir):
                               capture_output=True, text=True, cwd=tmp_path, timeout=60)
         assert done.returncode in (0, 141) and done.stderr == ""
         assert done.stdout.startswith("HydraulicActuator (FMI 2.0")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "--out", "missing/x.csv"], "--out missing/x.csv: the folder missing does not exist"),
+    (["run", "--plot", "missing/x.png"], "--plot missing/x.png: the folder missing does not exist"),
+    (["run", "--metrics", "missing/m.json"], "--metrics missing/m.json: the folder missing does not exist"),
+    (["run", "--metrics", "/proc/m.json"], "--metrics /proc/m.json: cannot write in /proc"),
+    (["run", "--out", "."], "--out .: is a folder; give a file name"),
+    (["sweep", "--out-dir", "a_file"], "--out-dir a_file: is a file, not a folder"),
+    (["plot", "r.csv", "--out", "missing/f.png"], "--out missing/f.png: the folder missing does not exist"),
+    (["report", "--out", "missing/R.md"], "--out missing/R.md: the folder missing does not exist"),
+    (["export-ssp", "--out", "missing/s.ssp"], "--out missing/s.ssp: the folder missing does not exist"),
+    (["build", "--out-dir", "a_file"], "--out-dir a_file: is a file, not a folder"),
+    (["bench", "--build-dir", "a_file"], "--build-dir a_file: is a file, not a folder"),
+])
+def test_output_paths_are_refused_before_anything_runs(tmp_path, args, message):
+    (tmp_path / "a_file").write_text("x")
+    extra = [] if args[0] in ("plot", "build") or "--build-dir" in args else ["--build-dir", "fresh"]
+    done = cli(*args, *extra, cwd=tmp_path)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.startswith(f"hydraulic-vsc: error: {message}") and done.stderr.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]   # nothing built, run or written

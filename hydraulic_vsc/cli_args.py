@@ -117,8 +117,34 @@ def _names(args):
     return names
 
 
+DESCRIPTION = ("Variable-structure (sliding-mode) force control of an electro-hydraulic actuator as FMI "
+               "co-simulation FMUs: build them, run and sweep scenarios, check and inspect FMUs. "
+               "Exit status: 0 done, 1 a run or check failed, 2 bad input.")
+
+
+def version():
+    """'hydraulic-vsc X.Y.Z (Python ..., fmpy ...)', from the installed distributions' metadata."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version as of
+    try:
+        fmpy = of("fmpy")
+    except PackageNotFoundError:
+        fmpy = "not installed"
+    return f"hydraulic-vsc {of('hydraulic-vsc')} (Python {platform.python_version()}, fmpy {fmpy})"
+
+
+class _Version(argparse.Action):
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="print the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version())
+        parser.exit()
+
+
 def parser():
-    p = _Parser(prog="hydraulic-vsc", description=__doc__.splitlines()[0])
+    p = _Parser(prog="hydraulic-vsc", description=DESCRIPTION)
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     verbose = [_build(sub), _run(sub)]
     _sweep(sub)

@@ -69,3 +69,12 @@ def test_output_paths_are_refused_before_anything_runs(tmp_path, args, message):
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith(f"hydraulic-vsc: error: {message}") and done.stderr.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]   # nothing built, run or written
+
+
+def test_version_and_a_help_that_opens_with_whole_sentences(tmp_path):
+    from importlib.metadata import version
+    done = cli("--version", cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.startswith(f"hydraulic-vsc {version('hydraulic-vsc')} (Python ")
+    text = cli("--help", cwd=tmp_path).stdout
+    opening = " ".join(text.split("\n\n")[1].split())   # the paragraph after the usage
+    assert opening.startswith("Variable-structure") and opening.endswith("2 bad input.")

@@ -162,8 +162,7 @@ def cmd_validate(args):
     text, problems = validate.render(validate.validate(args.path))
     print(text)
     print(f"{problems} problem(s)" if problems else "no problems")
-    if problems:
-        raise RunFailed(f"{args.path}: {problems} problem(s)", None)
+    return 1 if problems else 0   # the report says what; nothing ran, so no "run failed"
 
 
 def cmd_report(args):
@@ -189,6 +188,10 @@ def _stop(signum, frame):
 _stop.requested = False
 
 
+COMMANDS = {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
+            "export-ssp": cmd_export_ssp, "validate": cmd_validate, "bench": cmd_bench, "info": cmd_info}
+
+
 def check_outputs(args):
     """Every path a command will write, checked before anything runs (or builds): the option names are the
     same in every command. A build folder only has to be a folder: its FMUs may all be there, fresh."""
@@ -207,9 +210,7 @@ def main(argv=None):
         signal.signal(sig, _stop)
     try:
         check_outputs(args)
-        {"build": cmd_build, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot, "report": cmd_report,
-         "export-ssp": cmd_export_ssp, "validate": cmd_validate, "bench": cmd_bench,
-         "info": cmd_info}[args.command](args)
+        return COMMANDS[args.command](args) or 0   # a command returns its exit status, or None for 0
     except Interrupted as e:
         print(f"hydraulic-vsc: {e}", file=sys.stderr)
         return 130
@@ -222,7 +223,6 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("hydraulic-vsc: interrupted", file=sys.stderr)
         return 130
-    return 0
 
 
 def entry():

@@ -10,6 +10,7 @@ from pathlib import Path
 from .master import FMU, CoSimulation, CosimError
 from .master.cosim import unit_of
 from .master.typed import FAMILY, NUMERIC
+from .master.unzip import check_archive
 
 # The slots of the paper's loop: the variables an FMU needs to take one, with the units the other side uses.
 SLOTS = {"plant": {"input": {"u": "1"}, "output": {"F": "N", "v": "m/s", "p_i": "Pa", "p_o": "Pa"}},
@@ -22,6 +23,15 @@ class Check:
     title: str
     problems: list = field(default_factory=list)
     notes: list = field(default_factory=list)
+
+
+def archive_check(path):
+    check = Check("archive (every member against its CRC)")
+    try:
+        check_archive(path, "SSP archive" if Path(path).suffix.lower() == ".ssp" else "FMU")
+    except CosimError as e:
+        check.problems.append(str(e))
+    return check
 
 
 def fmpy_check(path):
@@ -93,6 +103,7 @@ def interface_check(path, instance=None, names=None):
 def describe(path):
     """hydraulic-vsc info: the FMU's interface as text, every variable with its type, unit, start, range (an
     Enumeration's items) and description."""
+    check_archive(path, "FMU")   # first, so that a damaged archive is named as such, without an instance
     fmu = FMU(path, "fmu")
     md = fmu.md
     lines = [f"{md.modelName} (FMI {md.fmiVersion} co-simulation, {md.generationTool})"] + \
@@ -115,10 +126,15 @@ def describe(path):
 def validate(path):
     """[(subject, [Check])] for an .fmu or an .ssp file."""
     path = Path(path)
+    if path.is_dir():
+        raise CosimError(f"{path} is a folder, not an FMU or SSP file (both are zip archives)")
     if not path.is_file():
         raise CosimError(f"not found: {path}")
+    archive = archive_check(path)
+    if archive.problems:   # the other checks would read a damaged archive and say misleading things
+        return [(path.name, [archive])]
     if path.suffix.lower() != ".ssp":
-        return [(path.name, [fmpy_check(path), fmutool_check(path), interface_check(path)])]
+        return [(path.name, [archive, fmpy_check(path), fmutool_check(path), interface_check(path)])]
     from . import ssp
     sc = ssp.load(path)
     report = []

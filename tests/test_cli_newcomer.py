@@ -78,3 +78,54 @@ def test_version_and_a_help_that_opens_with_whole_sentences(tmp_path):
     text = cli("--help", cwd=tmp_path).stdout
     opening = " ".join(text.split("\n\n")[1].split())   # the paragraph after the usage
     assert opening.startswith("Variable-structure") and opening.endswith("2 bad input.")
+
+
+def flipped(fmu, member, out):
+    """A copy of `fmu` with one bit changed in the middle of `member`'s stored bytes."""
+    import struct
+    import zipfile
+    info = zipfile.ZipFile(fmu).getinfo(member)
+    data = bytearray(fmu.read_bytes())
+    name_len, extra_len = struct.unpack("<HH", data[info.header_offset + 26:info.header_offset + 30])
+    data[info.header_offset + 30 + name_len + extra_len + info.compress_size // 2] ^= 0x01
+    out.write_bytes(data)
+    return out
+
+
+def test_a_corrupt_fmu_is_named_with_its_member_in_one_line(tmp_path, fmu_dir):
+    member = "resources/hvsc_slave_HydraulicActuator.py"
+    flipped(fmu_dir / "HydraulicActuator.fmu", member, tmp_path / "flip.fmu")
+    corrupt = f"flip.fmu is a corrupt archive: member {member} fails its CRC check"
+    run = cli("run", "--plant", "flip.fmu", "--build-dir", fmu_dir, cwd=tmp_path)
+    assert run.returncode == 2 and run.stderr.startswith(f"hydraulic-vsc: error: plant: {corrupt}")
+    info = cli("info", "flip.fmu", cwd=tmp_path)
+    assert (info.returncode, info.stdout) == (2, "") and info.stderr.startswith(f"hydraulic-vsc: error: {corrupt}")
+    for done in (run, info):
+        assert done.stderr.count("\n") == 1
+    check = cli("validate", "flip.fmu", cwd=tmp_path)
+    assert check.returncode == 1 and check.stderr == ""
+    assert f"    - {corrupt} (changed since the archive was made)" in check.stdout.splitlines() and check.stdout.endswith("1 problem(s)\n")
+    assert "fmpy validate: ok" not in check.stdout   # the checks that would read a damaged archive are not run
+
+
+def test_an_archive_is_checked_once_per_content(tmp_path, fmu_dir, monkeypatch):
+    import shutil
+    import zipfile
+    from hydraulic_vsc.master import CosimError, unzip
+    good = shutil.copy(fmu_dir / "SignalSource.fmu", tmp_path / "a.fmu")
+    unzip.check_archive(good, "FMU")
+    monkeypatch.setattr(zipfile.ZipFile, "open", lambda *a, **k: pytest.fail("read again"))
+    unzip.check_archive(good, "FMU")   # the same bytes: no member is read again
+    monkeypatch.undo()
+    flipped(fmu_dir / "SignalSource.fmu", "modelDescription.xml", tmp_path / "a.fmu")
+    with pytest.raises(CosimError, match="member modelDescription.xml"):   # new bytes are checked
+        unzip.check_archive(good, "FMU")
+
+
+def test_validate_names_a_folder_and_an_empty_file_without_run_failed(tmp_path):
+    (tmp_path / "D.fmu").mkdir()
+    (tmp_path / "empty.fmu").write_bytes(b"")
+    folder = cli("validate", "D.fmu", cwd=tmp_path)
+    assert folder.returncode == 2 and folder.stderr.startswith("hydraulic-vsc: error: D.fmu is a folder, not an FMU")
+    empty = cli("validate", "empty.fmu", cwd=tmp_path)
+    assert empty.returncode == 1 and empty.stderr == "" and "empty.fmu is not a readable FMU" in empty.stdout

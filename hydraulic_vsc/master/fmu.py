@@ -5,7 +5,7 @@ from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
 from .errors import CosimError
-from .unzip import unzip_to_temp
+from .unzip import check_archive, unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 ERROR = 3
@@ -70,8 +70,10 @@ class FMU:
         from fmpy import read_model_description  # fmpy is imported only when an FMU is opened
 
         self.path, self.instance, self.verbose = Path(path), instance, verbose
-        if not self.path.is_file():
-            raise CosimError(f"{instance}: FMU file not found: {self.path}")
+        try:
+            check_archive(self.path, "FMU")
+        except CosimError as e:
+            raise CosimError(f"{instance}: {e}") from None
         try:
             self.md = read_model_description(str(self.path), validate=False)
         except (zipfile.BadZipFile, OSError, KeyError) as e:

@@ -9,10 +9,12 @@ session's or sweep's, stays held. A folder still being made (a hidden name, .<pi
 taken) goes only when no process has the pid in its name. Nothing is judged by age.
 """
 import atexit
+import hashlib
 import os
 import shutil
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path, PurePosixPath
 
 from .errors import CosimError
@@ -38,8 +40,59 @@ def unzip(path, folder, what):
             p = PurePosixPath(member)
             if p.is_absolute() or ".." in p.parts or "\\" in member or ":" in member:
                 raise CosimError(f"{path}: refusing member {member!r}, which points outside the archive")
-        archive.extractall(folder)
+        try:
+            archive.extractall(folder)
+        except (zipfile.BadZipFile, zlib.error, EOFError) as e:
+            raise CosimError(f"{path} is a corrupt archive: {_damage(e)}") from None
     return folder
+
+
+_DIGESTS = {}   # (path, size, time stamp) -> the digest of the file's bytes
+_WHOLE = set()  # digests of the archives whose every member has passed its CRC check in this process
+
+
+def digest(path):
+    """A digest of the file's bytes, read again only when its size or time stamp changes."""
+    stat = os.stat(path)
+    mark = (str(path), stat.st_size, stat.st_mtime_ns)
+    if mark not in _DIGESTS:
+        _DIGESTS[mark] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return _DIGESTS[mark]
+
+
+def check_archive(path, what):
+    """CosimError (one line, naming the member) unless every member of the zip archive `path` decompresses
+    to its recorded CRC-32: a byte changed after the archive was made. Checked once per content (digest) in
+    a process, so a sweep's runs, which open the same FMUs again and again, pay nothing for it."""
+    path = Path(path)
+    if path.is_dir():
+        raise CosimError(f"{path} is a folder, not an {what} file (a zip archive)")
+    if not path.is_file():   # a device or a FIFO would be read for ever
+        raise CosimError(f"{what} file not found: {path}")
+    whole = digest(path)
+    if whole in _WHOLE:
+        return
+    try:
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                try:
+                    with archive.open(info) as member:
+                        while member.read(1 << 20):
+                            pass
+                except (zipfile.BadZipFile, zlib.error, EOFError) as e:
+                    raise CosimError(f"{path} is a corrupt archive: member {info.filename} "
+                                     f"{_damage(e, named=True)}") from None
+    except (OSError, zipfile.BadZipFile) as e:
+        raise CosimError(f"{path} is not a readable {what} ({e})") from None
+    _WHOLE.add(whole)
+
+
+def _damage(error, named=False):
+    text = str(error)
+    if text.startswith("Bad CRC-32"):
+        return "fails its CRC check (changed since the archive was made)" if named else \
+            text.replace("Bad CRC-32 for file", "member") + " fails its CRC check (changed since the archive was made)"
+    return f"cannot be decompressed ({text})" if named else f"a member cannot be decompressed ({text})"
 
 
 def unzip_to_temp(path, prefix, what):

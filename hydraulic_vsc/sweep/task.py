@@ -4,14 +4,12 @@ table row and its columns, given back to the sweep, which writes them (table.Res
 A worker keeps its system (the FMUs opened, the connections checked) from run to run; a changed FMU file
 or another system makes a new one.
 """
-import hashlib
-import os
 import pickle
-from pathlib import Path
 
 from .. import api
 from ..analysis import metrics
 from ..master import CosimError, Interrupted, Results, RunFailed
+from ..master.unzip import digest
 from .points import split_point
 from .table import NOT_RUN
 
@@ -33,18 +31,6 @@ def _system(scenario, fmus, isolation):
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
     return system
-
-
-_DIGESTS = {}   # (path, size, time stamp) -> the digest of the file's bytes
-
-
-def digest(path):
-    """A digest (SHA-256, hex) of the file's bytes, read again only when its size or time stamp changes."""
-    stat = os.stat(path)
-    mark = (str(path), stat.st_size, stat.st_mtime_ns)
-    if mark not in _DIGESTS:
-        _DIGESTS[mark] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return _DIGESTS[mark]
 
 
 def run_point(task):

@@ -129,3 +129,14 @@ def test_validate_names_a_folder_and_an_empty_file_without_run_failed(tmp_path):
     assert folder.returncode == 2 and folder.stderr.startswith("hydraulic-vsc: error: D.fmu is a folder, not an FMU")
     empty = cli("validate", "empty.fmu", cwd=tmp_path)
     assert empty.returncode == 1 and empty.stderr == "" and "empty.fmu is not a readable FMU" in empty.stdout
+
+
+def test_results_are_a_mapping_of_columns(tmp_path):
+    import numpy as np
+    from hydraulic_vsc import api
+    (tmp_path / "r.csv").write_text("time,plant.F,controller.u\n0,1,5\n0.003,2,6\n0.006,4,7\n")
+    res = api.read_csv(tmp_path / "r.csv")
+    assert list(res) == list(res.keys()) == ["time", "plant.F", "controller.u"] and len(res) == 3
+    assert "plant.F" in res and "plant.x" not in res and res.get("plant.x") is None
+    assert [(name, list(y)) for name, y in res.items()][1] == ("plant.F", [1.0, 2.0, 4.0])
+    assert dict(res)["controller.u"][-1] == 7.0 and np.array_equal(res["time"], [0, 0.003, 0.006])

@@ -1,6 +1,7 @@
 """What a run gives back: its Results, or a RunFailed carrying the rows computed so far; and the request to
 stop a running loop from a signal handler."""
 import threading
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,8 +34,11 @@ def stop_requested():
     return _STOP.is_set()
 
 
-@dataclass
-class Results:
+@dataclass(eq=False)
+class Results(Mapping):
+    """A run's signals, a read-only mapping of column names to numpy arrays: "time", then "instance.variable"
+    in the CSV's order (`list(res)`, `res.keys()`, `res.items()`, `len(res)`, `"plant.F" in res`)."""
+
     time: np.ndarray
     columns: dict                       # "instance.variable" -> np.ndarray, aligned with time
     complete: bool = True
@@ -50,6 +54,12 @@ class Results:
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]
+
+    def __iter__(self):
+        return iter(self.names())
+
+    def __len__(self):
+        return 1 + len(self.columns)
 
     def names(self):
         return ["time", *self.columns]

@@ -107,10 +107,18 @@ def dask_client(address):
 
 def cmd_sweep(args):
     from . import sweep
+    from .analysis import sweep_summary
+    scenario = experiment(args)
+    cleared = earlier_sweep(args.out_dir, args.resume, args.overwrite)
     client = dask_client(args.dask) if args.dask else None
+    bar, ran = _progress(), [0]   # ran: the runs this sweep made (--resume keeps the others)
+
+    def progress(done, total, row):
+        ran[0] += 1
+        bar(done, total, row)
     try:
-        rows, table = sweep.run(args.scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
-                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=_progress(),
+        rows, table = sweep.run(scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
+                                seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=progress,
                                 executor=client.get_executor() if client else None, resume=args.resume, keep_rows=False,
                                 isolate=args.isolate, timeout=args.timeout, **solver(args))
     finally:
@@ -118,13 +126,49 @@ def cmd_sweep(args):
             client.close()
     for r in rows:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
+    if cleared:
+        print(f"removed the earlier sweep in {args.out_dir} ({cleared})")
+    counts, lines = sweep_summary.of_table(table)
+    if args.resume:
+        lines.insert(0, f"resumed: ran {ran[0]}, kept {sum(counts.values()) - ran[0]} done before")
+    print("\n".join(lines))
+    print(f"table in {table}")
     if args.plot:
-        sweep.plot(table, args.plot, title=args.scenario or BASELINE)
-    counts = sweep.tally(table)
+        print(f"wrote {sweep.plot(table, args.plot, title=args.scenario or BASELINE)}")
     total, failed = sum(counts.values()), sum(counts.values()) - counts["ok"]
-    print(f"{total} runs, {counts['ok']} ok; table in {table}")
     if failed:
         raise RunFailed(f"{failed} of {total} runs failed (see {table})", None)
+
+
+def experiment(args):
+    """The sweep's scenario with --stop-time and --step over its own: settings of every run, not axes of the
+    grid (which would label every run of a plot with them)."""
+    import dataclasses
+    given = {k: v for k, v in (("stop_time", args.stop_time), ("step", args.step)) if v is not None}
+    sc = api.load_scenario(args.scenario)
+    axes = {k for k, _ in args.vary} | {k for p in (sc.sweep if isinstance(sc.sweep, list) else [sc.sweep]) for k in p}
+    both = sorted(set(given) & axes)
+    if both:
+        raise CosimError(f"--{both[0].replace('_', '-')} and a sweep axis {both[0]}: give one of them")
+    return dataclasses.replace(sc, **given) if given else sc
+
+
+def earlier_sweep(out_dir, resume, overwrite):
+    """Refuse a folder that holds another sweep's table or runs, which a new sweep would mix with its own,
+    unless --resume (go on with it) or --overwrite (its table and run files go first; returned as text)."""
+    from .sweep import RUNS, TABLE
+    out_dir = Path(out_dir)
+    runs = sorted((out_dir / RUNS).glob("run-*.csv")) if (out_dir / RUNS).is_dir() else []
+    table = out_dir / TABLE
+    if resume or not (runs or table.exists()):
+        return ""
+    what = ", ".join(([TABLE] if table.exists() else []) + ([f"{len(runs)} run files"] if runs else []))
+    if not overwrite:
+        raise CosimError(f"--out-dir {out_dir} holds an earlier sweep ({what}): give --resume to go on with it, "
+                         f"--overwrite to replace it, or another --out-dir")
+    for path in [*runs, table]:
+        path.unlink(missing_ok=True)
+    return what
 
 
 def cmd_plot(args):

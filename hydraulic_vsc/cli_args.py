@@ -200,6 +200,10 @@ def _sweep(sub):
                                                      "(pip install 'hydraulic-vsc[dask]')")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
     w.add_argument("--resume", action="store_true", help="skip the runs OUT_DIR/table.csv already has as done")
+    w.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier sweep in OUT_DIR (its table.csv and runs/run-*.csv go first)")
+    w.add_argument("--step", type=_number, help="exchange step in s of every run (default: the scenario's)")
+    w.add_argument("--stop-time", type=_number, help="stop time in s of every run (default: the scenario's)")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
     _isolation_options(w)

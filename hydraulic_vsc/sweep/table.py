@@ -116,10 +116,21 @@ def done_before(out_dir, points):
         if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
             continue
         i, point = int(i), points[int(i)]
-        same = all(str(row.get(k)) == str(v) or row.get(k) == v for k, v in point.items())
+        same = all(_same_setting(row.get(k), v) for k, v in point.items())
         if same and row.get("status") == "ok" and row.get("file") and (Path(out_dir) / row["file"]).is_file():
             kept[i] = {**row, "run": i, **point}
     return kept
+
+
+def _same_setting(recorded, value):
+    """Whether a table's cell (a float, or text) records the setting `value`: --vary gives text ("2000"),
+    which the table reads back as 2000.0."""
+    if str(recorded) == str(value) or recorded == value:
+        return True
+    try:
+        return float(recorded) == float(value)
+    except (TypeError, ValueError):
+        return False
 
 
 def axes_of(rows):

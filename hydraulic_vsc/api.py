@@ -21,6 +21,12 @@ __all__ = ["load_scenario", "fmu_scenario", "fmpy_step", "run", "resolve_fmus", 
            "Results", "Scenario"]
 
 
+def project_models(scenario, swap=None):
+    """The project's models (build.FMUS) the scenario's instances use, once swap has replaced some."""
+    entries = [(swap or {}).get(instance) or entry for instance, entry in scenario.fmus.items()]
+    return sorted({str(e) for e in entries if isinstance(e, str) and e in builder.FMUS})
+
+
 def resolve_fmus(scenario, swap=None, build_dir="build"):
     """{instance: .fmu path}, building the project's FMUs when missing or stale; `swap` replaces entries."""
     swap = swap or {}

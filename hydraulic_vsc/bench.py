@@ -169,10 +169,13 @@ def sweep_scaling(build_dir, out, runs=24, repeat=2):
     return walls
 
 
-def run(build_dir="build", runs=1000):
-    """Measure everything and return the report's lines; `runs`: the count of the endurance figures."""
+def run(build_dir="build", runs=1000, progress=None):
+    """Measure everything and return the report's lines; `runs`: the count of the endurance figures;
+    progress(done, total, what comes next) before each stage and at the end."""
     builder.ensure_built(build_dir)
-    m = measure(build_dir, runs)
+    stage = _stages(progress, 11)
+    m = measure(build_dir, runs, stage)
+    stage("integrator designs")
     lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
     lines += _speed_lines(m) + _budget_lines(m) + _plant_lines(m) + _endurance_lines(m)
@@ -180,29 +183,52 @@ def run(build_dir="build", runs=1000):
               "0.6 s of a command changing every 3 ms; accuracy bar 1e-3):"]
     for name, err, us in integrators():
         lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
+    stage("")
     return lines + _table_lines(m)
 
 
-def measure(build_dir, runs):
-    """Every figure bench prints, measured side by side in one process (the ratios are what counts)."""
+def _stages(progress, total):
+    """stage(what comes next): progress(stages done, total, what) as each stage begins (a no-op without)."""
+    done = [0]
+
+    def stage(what):
+        if progress:
+            progress(min(done[0], total), total, what)
+        done[0] += 1
+    return stage
+
+
+def measure(build_dir, runs, stage=lambda what: None):
+    """Every figure bench prints, measured side by side in one process (the ratios are what counts);
+    stage(what) is called as each measurement begins."""
     m = SimpleNamespace(runs=runs)
     with tempfile.TemporaryDirectory() as tmp:
+        stage("a run process")
         m.whole = whole_process(build_dir, Path(tmp) / "r.csv")
+        stage("its imports")
         m.imports, m.top, m.unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
+        stage("the C plant")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
+        stage("the stepping loop")
         m.loop, m.n, res = loop_per_step(build_dir)
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
+        stage("FMI calls")
         m.calls = fmi_call_costs(build_dir)
+        stage("the modules")
         costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
         m.plant_us, m.law_us = min(c[0] for c in costs), min(c[1] for c in costs)
         ours = builder.fmu_path("HydraulicActuator", build_dir)
         m.kernel = FMU(ours, "plant").md.generationTool
+        stage("the plants alone")
         alone = plants_alone({"ours": (ours, None), "C": (c_plant, {"plant": {"u": "valve_cmd"}}),
                               "python": (builder.build("HydraulicActuator", Path(tmp) / "python", compiled=False),
                                          None)})
         m.ours_alone, m.c_alone, m.python_alone = alone["ours"], alone["C"], alone["python"]
+        stage("the sweep's speed-up")
         m.scaling = sweep_scaling(build_dir, tmp)
+        stage(f"{runs} runs in one process")
         m.many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
+        stage(f"{runs} runs in a sweep's worker")
         m.worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
     m.per_step = m.loop / m.n * 1e6
     m.speed_up = m.scaling[1] / m.scaling[max(m.scaling)]

@@ -184,7 +184,21 @@ def add_shim(built, out, model, tmp, kernel=None):
         dst.writestr("resources/hvsc_python.cfg", python_config(tmp / "wrapper.so"))
 
 
-def ensure_built(out_dir="build", models=tuple(FMUS), force=False):
-    """Build each FMU that is missing or older than its sources; return {model: (path, rebuilt)}."""
-    return {m: (build(m, out_dir), True) if force or not is_fresh(m, out_dir) else (fmu_path(m, out_dir), False)
-            for m in models}
+def ensure_built(out_dir="build", models=tuple(FMUS), force=False, progress=None):
+    """Build each FMU that is missing or older than its sources; return {model: (path, rebuilt)}.
+    progress(done, total, model) is called before each of those to build (with the model it builds next) and
+    at the end (with "")."""
+    stale = [m for m in models if force or not is_fresh(m, out_dir)]
+    built = {}
+    for m in stale:
+        if progress:
+            progress(len(built), len(stale), m)
+        built[m] = build(m, out_dir)
+    if progress and stale:
+        progress(len(stale), len(stale), "")
+    return {m: (built[m], True) if m in built else (fmu_path(m, out_dir), False) for m in models}
+
+
+def stale(out_dir="build", models=tuple(FMUS)):
+    """The models of `models` that ensure_built would build: missing or older than their sources."""
+    return [m for m in models if not is_fresh(m, out_dir)]

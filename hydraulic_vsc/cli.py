@@ -20,7 +20,9 @@ from .scenario import BASELINE
 
 
 def cmd_build(args):
-    for path, _ in builder.ensure_built(args.out_dir, force=True).values():
+    from .progress import Progress
+    bar = Progress("FMU", desc="building", terminal_only=True)
+    for path, _ in builder.ensure_built(args.out_dir, force=True, progress=bar).values():
         kernel = builder.kernel_of(path)
         print(f"built {path}" + (f" (plant kernel: {kernel})" if kernel else ""))
     if args.fmi3:
@@ -28,12 +30,26 @@ def cmd_build(args):
             print(f"built {builder.build(model, args.out_dir, fmi=3)}")
 
 
+def build_first(scenario, args):
+    """Build the project's FMUs the scenario needs and lacks (the first run in a checkout), saying so, with
+    a progress bar on a terminal, so that the run's own time is the run's."""
+    from .progress import Progress
+    missing = builder.stale(args.build_dir, api.project_models(scenario, system(args)["swap"]))
+    if missing:
+        print(f"hydraulic-vsc: building {', '.join(missing)} into {args.build_dir} (once, until their sources "
+              f"change)", file=sys.stderr, flush=True)
+        bar = Progress("FMU", desc="building", terminal_only=True)
+        builder.ensure_built(args.build_dir, missing, progress=bar)
+
+
 def cmd_run(args):
-    started = time.perf_counter()
     if args.input and not args.fmu:
         raise CosimError("--input is the table of the FMU given with --fmu")
     if args.fmu and args.scenario:
         raise CosimError(f"give a scenario or --fmu, not both (got {args.scenario} and --fmu {args.fmu})")
+    if not args.fmu:
+        build_first(api.load_scenario(args.scenario), args)
+    started = time.perf_counter()
     try:
         results = api.run(api.fmu_scenario(args.fmu, args.input) if args.fmu else args.scenario, **system(args),
                           step=args.step, stop_time=args.stop_time, coupling=args.coupling, verbose=args.verbose,
@@ -110,6 +126,7 @@ def cmd_sweep(args):
     from .analysis import sweep_summary
     scenario = experiment(args)
     cleared = earlier_sweep(args.out_dir, args.resume, args.overwrite)
+    build_first(scenario, args)
     client = dask_client(args.dask) if args.dask else None
     bar, ran = _progress(), [0]   # ran: the runs this sweep made (--resume keeps the others)
 
@@ -193,7 +210,8 @@ def cmd_bench(args):
     from . import bench
     if args.runs < 10:
         raise CosimError(f"--runs must be at least 10 (got {args.runs})")
-    print("\n".join(bench.run(args.build_dir, args.runs)))
+    from .progress import Progress
+    print("\n".join(bench.run(args.build_dir, args.runs, progress=Progress("stage", desc="bench"))))
 
 
 def cmd_export_ssp(args):

@@ -167,3 +167,46 @@ def test_sweep_settings_summary_used_folder_and_resume_counts(tmp_path, fmu_dir)
     replaced = cli(*base, "--vary", "controller.K_sigma=3000", "--overwrite", cwd=tmp_path)
     assert replaced.stdout.startswith("removed the earlier sweep in s (table.csv, 3 run files)\n1 run: 1 ok\n")
     assert sorted(p.name for p in (tmp_path / "s" / "runs").iterdir()) == ["run-000.csv"]
+
+
+def in_a_terminal(args, cwd, columns=100):
+    """(exit status, what a terminal of `columns` columns showed) of the CLI run in a pseudo-terminal."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+    pid, fd = pty.fork()
+    if pid == 0:   # the child: the CLI, with the terminal as stdin, stdout and stderr
+        os.chdir(cwd)
+        os.execv(sys.executable, [*CLI, *map(str, args)])
+    fcntl.ioctl(fd, termios.TIOCSWINSZ, struct.pack("HHHH", 24, columns, 0, 0))
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:   # the child has closed the terminal
+            break
+        if not chunk:
+            break
+        shown += chunk
+    _, status = os.waitpid(pid, 0)
+    os.close(fd)
+    return os.waitstatus_to_exitcode(status), shown.decode(errors="replace")
+
+
+def test_the_first_run_says_it_builds_with_a_bar_on_a_terminal_only(tmp_path):
+    import re
+    import time
+    (tmp_path / "s.json").write_text('{"fmus": {"source": "SignalSource"}, "step": 0.01, "stop_time": 0.2}')
+    logged = cli("run", "s.json", "--build-dir", "a", "--out", "a.csv", cwd=tmp_path)
+    assert logged.returncode == 0 and logged.stderr == "hydraulic-vsc: building SignalSource into a (once, until " \
+                                                       "their sources change)\n"   # a log gets no bar
+    started = time.perf_counter()
+    status, shown = in_a_terminal(["run", "s.json", "--build-dir", "b", "--out", "b.csv"], tmp_path)
+    elapsed = time.perf_counter() - started
+    assert status == 0 and "hydraulic-vsc: building SignalSource into b" in shown
+    assert re.search(r"building: +100%.*\| 1/1 \[\d\d:\d\d<00:00, +[\d.]+s/FMU[],]", shown), shown
+    wall = float(re.search(r"; ([\d.]+) s wall", shown)[1])
+    assert wall < 0.5 * elapsed   # the build (most of the process's time) is not the run's
+    again = cli("run", "s.json", "--build-dir", "b", "--out", "b.csv", cwd=tmp_path)
+    assert again.stderr == ""   # built once

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from .master import COUPLINGS, CosimError
+from .master import COUPLINGS, CosimError, did_you_mean
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
         "coupling", "sweep", "names", "distributions", "events", "feedthrough", "tolerance", "loop_tolerance",
@@ -79,7 +79,8 @@ def _read(name_or_path, folder, seen=()):
         with resources.as_file(resources.files("hydraulic_vsc.scenarios")) as folder:
             pass
     else:
-        raise CosimError(f"scenario not found: {label} (shipped: {', '.join(shipped())})")
+        raise CosimError(f"scenario not found: {label}{did_you_mean(label, shipped())} "
+                         f"(shipped: {', '.join(shipped())})")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
@@ -101,7 +102,8 @@ def _parse(data, folder, label):
         raise CosimError(f"scenario {label} must be a JSON object")
     unknown = set(data) - KEYS
     if unknown:
-        raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}")
+        raise CosimError(f"scenario {label}: unknown key(s) {', '.join(sorted(unknown))}"
+                         f"{did_you_mean(min(unknown), KEYS)}")
     for key, kind in (("fmus", dict), ("connections", list), ("signals", dict), ("parameters", dict),
                       ("names", dict), ("distributions", dict), ("events", list), ("feedthrough", dict),
                       ("inputs", dict)):

@@ -210,3 +210,18 @@ def test_the_first_run_says_it_builds_with_a_bar_on_a_terminal_only(tmp_path):
     assert wall < 0.5 * elapsed   # the build (most of the process's time) is not the run's
     again = cli("run", "s.json", "--build-dir", "b", "--out", "b.csv", cwd=tmp_path)
     assert again.stderr == ""   # built once
+
+
+@pytest.mark.parametrize("args, hint", [
+    (["run", "--set", "plant.bta=7e8"], "plant (HydraulicActuator.fmu) has no variable 'bta'; did you mean plant.beta?"),
+    (["sweep", "--vary", "controller.K_sigm=1000,2000"], "no variable 'K_sigm'; did you mean controller.K_sigma?"),
+    (["sweep", "--vary", "stoptime=4"], "did you mean stop_time?"),
+    (["run", "--plant", "PLANT", "--map", "plant.x_sp=xsp"], "no variable 'xsp' (name map x_sp -> xsp); did you mean x_sp?"),
+    (["run", "typo.json"], "scenario typo.json: unknown key(s) paramters; did you mean parameters?"),
+    (["run", "baselin"], "scenario not found: baselin; did you mean baseline? (shipped: baseline,"),
+])
+def test_a_misspelt_name_gets_did_you_mean(tmp_path, fmu_dir, args, hint):
+    (tmp_path / "typo.json").write_text('{"base": "baseline", "paramters": {"plant.beta": 7e8}}')
+    args = [str(fmu_dir / "HydraulicActuator.fmu") if a == "PLANT" else a for a in args]
+    done = cli(*args, "--build-dir", fmu_dir, cwd=tmp_path)
+    assert done.returncode == 2 and hint in done.stderr and done.stderr.count("\n") == 1, done.stderr

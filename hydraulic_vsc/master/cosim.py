@@ -23,7 +23,7 @@ import math
 from functools import partial
 
 from . import stepping
-from .errors import CosimError
+from .errors import CosimError, did_you_mean
 from .fmu import FMU
 from .graph import Stage, stages
 from .inputs import table_inputs
@@ -244,7 +244,8 @@ class CoSimulation:
     def _var(self, name, causality):
         instance, variable = split(name)
         if instance not in self.fmus:
-            raise CosimError(f"'{name}': no FMU instance '{instance}' (have {', '.join(self.fmus)})")
+            raise CosimError(f"'{name}': no FMU instance '{instance}' (have {', '.join(self.fmus)})"
+                             f"{did_you_mean(instance, self.fmus)}")
         return self.fmus[instance].variable(variable, causality)
 
     def variable(self, name):

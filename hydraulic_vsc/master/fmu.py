@@ -4,7 +4,7 @@ from ctypes import byref
 from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
-from .errors import CosimError
+from .errors import CosimError, did_you_mean
 from .unzip import check_archive, unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
@@ -94,7 +94,7 @@ class FMU:
         for system_name, fmu_name in names.items():
             if fmu_name not in own:
                 raise CosimError(f"{instance} ({self.path.name}) has no variable '{fmu_name}' "
-                                 f"(name map {system_name} -> {fmu_name})")
+                                 f"(name map {system_name} -> {fmu_name}){did_you_mean(fmu_name, own)}")
             if system_name in own and system_name not in names.values():
                 raise CosimError(f"{instance}: name map {system_name} -> {fmu_name} hides the FMU's own "
                                  f"'{system_name}'")
@@ -115,7 +115,8 @@ class FMU:
         """The model variable `name`, checked to exist (and to have one of the given causalities)."""
         var = self.variables.get(name)
         if var is None:
-            raise CosimError(f"{self.instance} ({self.path.name}) has no variable '{name}'")
+            raise CosimError(f"{self.instance} ({self.path.name}) has no variable '{name}'"
+                             f"{did_you_mean(name, self.variables, f'{self.instance}.')}")
         if causality and var.causality not in causality:
             raise CosimError(f"{self.instance}.{name} is {var.causality}, expected {' or '.join(causality)}")
         return var

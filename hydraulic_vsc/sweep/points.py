@@ -4,7 +4,7 @@ import itertools
 import math
 
 from .. import api
-from ..master import COUPLINGS, CosimError, check_time_grid
+from ..master import COUPLINGS, CosimError, check_time_grid, did_you_mean
 from ..master.cosim import check_loop_settings
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
@@ -52,7 +52,8 @@ def grid(scenario, vary=None, sample=0, seed=0):
         points = [{**p, **d} for p in points for d in drawn]
     for name in {k for p in points for k in p}:
         if name not in RUN_OPTIONS and "." not in name:
-            raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}")
+            raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}"
+                             f"{did_you_mean(name, RUN_OPTIONS)}")
     if len({frozenset(p) for p in points}) > 1:
         raise CosimError("the points of a sweep must all set the same names")
     return points

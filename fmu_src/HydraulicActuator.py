@@ -1,10 +1,7 @@
-"""FMI 2.0 co-simulation wrapper of the actuator model: maps FMI variables to hvsc_model.plant, nothing more."""
-from pythonfmu import DefaultExperiment, Fmi2Causality as C
-from pythonfmu.enums import Fmi2Status
-
-from hvsc_fmi import DescribedSlave
-from hvsc_model.plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters, kernel
-from hvsc_plant_slot import PlantSlot
+"""Co-simulation wrapper of the actuator model (FMI 2.0 and 3.0): maps FMI variables to plant/, nothing more."""
+from ..plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters, kernel
+from .declared import C, Declared, DefaultExperiment
+from .plant_slot import PlantSlot
 
 
 # The parameters a fault may change during a run (supply pressure drop, stiffness change, entrained air,
@@ -14,7 +11,7 @@ TUNABLE = ("p_s", "p_e", "k_e", "x_e", "beta", "d", "tau", "C_d", "x_sp_max")
 KERNEL = f"plant kernel: {kernel()}"
 
 
-class HydraulicActuator(PlantSlot, DescribedSlave):
+class HydraulicActuator(PlantSlot, Declared):
     description = DESCRIPTION
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
 
@@ -61,5 +58,5 @@ class HydraulicActuator(PlantSlot, DescribedSlave):
     def do_step(self, current_time, step_size):
         problem = self.advance(current_time, step_size)
         if problem:
-            self.log(problem, Fmi2Status.error)
+            self.log_error(problem)
         return problem is None

@@ -1,16 +1,14 @@
-"""FMI 2.0 co-simulation wrapper of the rig's sensors (hvsc_model.plant.sensor): maps FMI variables to the model.
+"""Co-simulation wrapper of the rig's sensors (plant/sensor.py, FMI 2.0 and 3.0): maps FMI variables to the model.
 
 The measurements are functions of the current inputs (direct feedthrough): placed between the plant and the
 controller, the sample at t_k reaches the controller at t_k. All parameters but the seed are tunable, so a
 scenario event can turn noise or quantisation on part-way through a run.
 """
-from pythonfmu import DefaultExperiment, Fmi2Causality as C
-
-from hvsc_fmi import DescribedSlave
-from hvsc_model.plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
+from ..plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
+from .declared import C, Declared, DefaultExperiment
 
 
-class RigSensor(DescribedSlave):
+class RigSensor(Declared):
     description = DESCRIPTION
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
 

@@ -1,12 +1,10 @@
-"""FMI 2.0 co-simulation signal source: y(t) of one of the master's signal types (hvsc_model.hvsc_spec.signals).
+"""Co-simulation signal source (FMI 2.0 and 3.0): y(t) of one of the master's signal types (hvsc_spec/signals.py).
 
 SSP 1.0 systems have no signal sources, so an exported system carries each scenario signal as one of
 these. y at a communication point is the signal's value there: after doStep(t, h), y = f(t + h).
 """
-from pythonfmu import DefaultExperiment, Fmi2Causality as C
-
-from hvsc_fmi import DescribedSlave
-from hvsc_model.hvsc_spec.signals import CODES, KEYS, make_signal
+from ..hvsc_spec.signals import CODES, KEYS, make_signal
+from .declared import C, Declared, DefaultExperiment
 
 # the Real parameters: the keys of all kinds but table
 REALS = (("value", "constant's value"), ("time", "step's time [s]"), ("initial", "step's or ramp's initial value"),
@@ -15,9 +13,10 @@ REALS = (("value", "constant's value"), ("time", "step's time [s]"), ("initial",
          ("frequency", "sine's frequency [Hz]"), ("offset", "sine's offset"), ("phase", "sine's phase [rad]"))
 
 
-class SignalSource(DescribedSlave):
+class SignalSource(Declared):
     description = "A signal source: constant, step, ramp or sine, as the hydraulic-vsc master's signals"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
+    independent = "t"   # `time` is the step's time, a parameter
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -31,7 +30,7 @@ class SignalSource(DescribedSlave):
         self._f = None
         self._start = 0.0
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time, *rest):   # FMI 3.0 (pythonfmu3) never calls it: start 0
         self._start = start_time
 
     def exit_initialization_mode(self):

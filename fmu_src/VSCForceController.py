@@ -1,12 +1,10 @@
-"""FMI 2.0 co-simulation wrapper of the VSC force control law: maps FMI variables to hvsc_model.controller.
+"""Co-simulation wrapper of the VSC force control law (FMI 2.0 and 3.0): maps FMI variables to controller/.
 
 The outputs are functions of the current inputs (direct feedthrough, declared in ModelStructure):
 the master samples the measurements at t_k and the command u_k is held over [t_k, t_k + h).
 """
-from pythonfmu import DefaultExperiment, Fmi2Causality as C
-
-from hvsc_model.controller import ControllerParameters, ForceController
-from hvsc_fmi import DescribedSlave
+from ..controller import ControllerParameters, ForceController
+from .declared import C, Declared, DefaultExperiment
 
 INPUTS = (("F", "N", "measured hydraulic force"),
           ("F_d", "N", "desired force"),
@@ -21,7 +19,7 @@ OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22
            ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (both structures)"))
 
 
-class VSCForceController(DescribedSlave):
+class VSCForceController(Declared):
     description = ("Variable-structure (sliding-mode) force controller, eq (22), three reaching laws; structure 2: "
                    "an integral sliding mode for a valve with a lag")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)

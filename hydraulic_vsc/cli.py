@@ -22,12 +22,11 @@ from .scenario import BASELINE
 def cmd_build(args):
     from .progress import Progress
     bar = Progress("FMU", desc="building", terminal_only=True)
-    for path, _ in builder.ensure_built(args.out_dir, force=True, progress=bar).values():
-        kernel = builder.kernel_of(path)
-        print(f"built {path}" + (f" (plant kernel: {kernel})" if kernel else ""))
-    if args.fmi3:
-        for model in builder.FMUS3:
-            print(f"built {builder.build(model, args.out_dir, fmi=3)}")
+    editions = [(2, builder.FMUS)] + ([(3, builder.FMUS3)] if args.fmi3 else [])
+    for fmi, models in editions:
+        for path, _ in builder.ensure_built(args.out_dir, models, force=True, progress=bar, fmi=fmi).values():
+            kernel = builder.kernel_of(path)
+            print(f"built {path}" + (f" (plant kernel: {kernel})" if kernel else ""))
 
 
 def build_first(scenario, args):

@@ -168,7 +168,8 @@ def _build(sub):
                                      "RigSensor, SignalSource) into build/")
     b.add_argument("--out-dir", default="build", help="folder for the FMUs (default: build)")
     b.add_argument("--fmi3", action="store_true",
-                   help="also build the FMI 3.0 plant, OUT_DIR/fmi3/HydraulicActuator3.fmu (needs pythonfmu3)")
+                   help="also build their FMI 3.0 editions, OUT_DIR/fmi3/HydraulicActuator3.fmu ... "
+                        "SignalSource3.fmu (needs pythonfmu3)")
     return b
 
 

@@ -2,7 +2,7 @@
 into C extension modules by Cython (pure-Python mode: the .py files are the source, the .pxd files beside
 them declare the C types where they pay) and gcc, the compiler the FMU shim already uses.
 
-The extension modules go beside the .py files inside the FMU's hvsc_model/plant/. Python's import system
+The extension modules go beside the .py files inside the FMU's package (hvsc_<digest>/plant/). Python's import system
 takes an extension module before a .py of the same name, and only one whose file name carries its own ABI
 tag (cpython-311-x86_64-linux-gnu): a host with another Python, or a build without Cython or gcc, runs the
 .py files, the same physics, unchanged. `kernel()` in plant/model.py tells which one runs.
@@ -32,7 +32,7 @@ def available():
 
 
 def compile_plant(package):
-    """Compile MODULES of the staged plant package folder `package` (hvsc_model/plant) in place, leaving the
+    """Compile MODULES of the staged plant package folder `package` (hvsc_<digest>/plant) in place, leaving the
     extension modules beside the .py files; returns a one-line description of the kernel, e.g. "compiled
     (Cython 3.3.2, gcc, cpython-311-x86_64-linux-gnu)", or "Python (no gcc)" when it cannot compile."""
     ok, why = available()

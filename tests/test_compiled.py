@@ -38,12 +38,12 @@ def test_compiled_and_python_plant_fmus_give_the_same_numbers(fmu_dir, tmp_path)
         assert np.max(np.abs(a - b)) <= 1e-12 * span, name
 
 
-# Runs the same plants through the FMU's kernel (hvsc_model.plant, from the unzipped FMU on sys.path) and the
+# Runs the same plants through the FMU's kernel (<its package>.plant, from the unzipped FMU on sys.path) and the
 # Python module, and prints the count of states compared; exits non-zero at the first that differs in a bit.
 _SAME_BITS = r"""
-import math, sys
+import importlib, math, sys
 sys.path.insert(0, sys.argv[1])
-import hvsc_model.plant as fmu_kernel
+fmu_kernel = importlib.import_module(sys.argv[2] + ".plant")
 import hydraulic_vsc.plant as python_kernel
 assert fmu_kernel.kernel() == "compiled" and python_kernel.kernel() == "Python"
 cases = [(dict(), True, 1e-6, 0.003), (dict(), False, 1e-4, 0.003), (dict(), True, 1e-9, 0.001),
@@ -76,10 +76,11 @@ def test_the_fmus_kernel_is_the_python_module_to_the_bit(fmu_dir, tmp_path):
     """States, outputs and the remembered step size, at every step of plants that reach the valve's limits,
     cavitate, stick, run stiff or at tight and loose tolerances: the compiled kernel does the Python kernel's
     floating-point operations in the same order (a sum reassociated, or x ** 2 made x * x by gcc, shows here)."""
+    package = build.package_of(fmu_dir / "HydraulicActuator.fmu")
     with zipfile.ZipFile(fmu_dir / "HydraulicActuator.fmu") as z:
-        z.extractall(tmp_path, [n for n in z.namelist() if n.startswith("resources/hvsc_model/")])
-    done = subprocess.run([sys.executable, "-c", _SAME_BITS, str(tmp_path / "resources")], capture_output=True,
-                          text=True, timeout=120)
+        z.extractall(tmp_path, [n for n in z.namelist() if n.startswith(f"resources/{package}/")])
+    done = subprocess.run([sys.executable, "-c", _SAME_BITS, str(tmp_path / "resources"), package],
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     compared, cavitated = map(int, done.stdout.split())
     assert compared == 7 * 1000 and cavitated > 0

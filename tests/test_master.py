@@ -12,15 +12,12 @@ from hydraulic_vsc.master import CoSimulation, CosimError, RunFailed
 from hydraulic_vsc.hvsc_spec.signals import make_signal
 
 HERE = Path(__file__).parent
-HELPERS = [HERE.parent / "fmu_src" / "hvsc_fmi.py", HERE.parent / "fmu_src" / "hvsc_guard.py"]
 
 
 @pytest.fixture(scope="session")
 def small(tmp_path_factory):
     out, stage = tmp_path_factory.mktemp("small"), tmp_path_factory.mktemp("stage")
-    for helper in HELPERS:  # pythonfmu imports the script from its own folder while building
-        shutil.copy(helper, stage)
-    extra = [str(stage / h.name) for h in HELPERS] + [str(build.stage_model_packages(stage))]
+    extra = [str(build.stage_package(stage, "hvsc_tests"))]   # the project's wrapper helpers, one package
     for name in ("TestIntegrator", "TestGain", "TestFailing"):
         shutil.copy(HERE / "fmus" / f"{name}.py", stage)
         subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),

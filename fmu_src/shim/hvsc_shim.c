@@ -1,12 +1,14 @@
-/* The binary of the project's FMI 2.0 FMUs: a shim that lets hosts which are not Python processes load them.
+/* The binary of the project's FMUs: a shim that lets hosts which are not Python processes load them. Compiled
+ * with -DHVSC_FMI=2 for the FMI 2.0 FMUs (pythonfmu), -DHVSC_FMI=3 for the FMI 3.0 ones (pythonfmu3).
  *
- * pythonfmu's wrapper (binaries/linux64/<id>_pythonfmu.so beside this file) calls into libpython but is not
+ * pythonfmu's wrapper (binaries/linux64/<id>_pythonfmu.so beside this file; FMI 3.0: binaries/x86_64-linux/,
+ * pythonfmu3's) calls into libpython but is not
  * linked to it. On its first call the shim looks for a Python runtime in the process (Py_IsInitialized);
  * in a host without one (a C or C++ program) it loads the libpython named in resources/hvsc_python.cfg
  * (or $HVSC_LIBPYTHON) with RTLD_GLOBAL and puts that configuration's sys.path entries (and
  * $HVSC_PYTHONPATH) on PYTHONPATH before the wrapper starts the interpreter. In a Python host nothing
  * is loaded and the host's own interpreter runs the FMU, as without the shim. Then it loads the wrapper
- * and forwards every FMI 2.0 co-simulation call to it.
+ * and forwards every FMI call to it.
  *
  * It also works around a use-after-free in pythonfmu 0.7's teardown: the wrapper keeps its interpreter
  * state in a global std::shared_ptr, whose static destructor (an exit handler) frees it, and then its
@@ -15,14 +17,22 @@
  * chunks") at exit or when the library is unloaded, now and then. The shim calls finalizePythonInterpreter
  * (found by the offset the build records, `finalize_offset`, since the symbol is not exported) from an exit
  * handler registered after the wrapper's, so it runs first, while the state is alive; it leaves the pointer
- * empty, and both later resets do nothing. */
+ * empty, and both later resets do nothing. pythonfmu3's wrapper keeps its state the same way. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <libgen.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if HVSC_FMI == 3
+#include "fmi3Functions.h"
+#define FAILED fmi3Error
+#define KNOWN "fmi3InstantiateCoSimulation"
+#else
 #include "fmi2Functions.h"
+#define FAILED fmi2Error
+#define KNOWN "fmi2Instantiate"
+#endif
 
 #define PATH_LEN 4096
 static void *wrapper;
@@ -98,7 +108,7 @@ static int load(void) {
     config_value(cfg, "finalize_offset", path, sizeof path);
     if (path[0]) {
         Dl_info info;
-        void *known = dlsym(wrapper, "fmi2Instantiate");
+        void *known = dlsym(wrapper, KNOWN);
         if (known && dladdr(known, &info) && info.dli_fbase) {
             finalize = (void (*)(void))((char *)info.dli_fbase + strtoul(path, NULL, 0));
             atexit(finalize_first);   /* runs before the wrapper's own exit handlers, registered earlier */
@@ -111,7 +121,210 @@ static void *resolve(const char *name) {
     return load() ? dlsym(wrapper, name) : NULL;
 }
 
-#define CALL(name, ...) { name##TYPE *f = (name##TYPE *)resolve(#name); return f ? f(__VA_ARGS__) : fmi2Error; }
+#define CALL(name, ...) { name##TYPE *f = (name##TYPE *)resolve(#name); return f ? f(__VA_ARGS__) : FAILED; }
+
+#if HVSC_FMI == 3
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+static void cannot_load(fmi3String name, fmi3InstanceEnvironment env, fmi3LogMessageCallback log) {
+    if (log) log(env, fmi3Fatal, "logStatusFatal", error);
+    else fprintf(stderr, "hvsc_shim: %s: %s\n", name ? name : "", error);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                         fmi3Boolean logging, fmi3Boolean events, fmi3Boolean early,
+                                         const fmi3ValueReference required[], size_t n_required,
+                                         fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                         fmi3IntermediateUpdateCallback update) {
+    fmi3InstantiateCoSimulationTYPE *f = (fmi3InstantiateCoSimulationTYPE *)resolve("fmi3InstantiateCoSimulation");
+    if (!f) { cannot_load(name, env, log); return NULL; }
+    return f(name, token, resources, visible, logging, events, early, required, n_required, env, log, update);
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                          fmi3Boolean logging, fmi3InstanceEnvironment env, fmi3LogMessageCallback log) {
+    fmi3InstantiateModelExchangeTYPE *f = (fmi3InstantiateModelExchangeTYPE *)resolve("fmi3InstantiateModelExchange");
+    if (!f) { cannot_load(name, env, log); return NULL; }
+    return f(name, token, resources, visible, logging, env, log);
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources,
+                                               fmi3Boolean visible, fmi3Boolean logging, fmi3InstanceEnvironment env,
+                                               fmi3LogMessageCallback log, fmi3ClockUpdateCallback clock,
+                                               fmi3LockPreemptionCallback lock, fmi3UnlockPreemptionCallback unlock) {
+    fmi3InstantiateScheduledExecutionTYPE *f =
+        (fmi3InstantiateScheduledExecutionTYPE *)resolve("fmi3InstantiateScheduledExecution");
+    if (!f) { cannot_load(name, env, log); return NULL; }
+    return f(name, token, resources, visible, logging, env, log, clock, lock, unlock);
+}
+
+void fmi3FreeInstance(fmi3Instance c) {
+    fmi3FreeInstanceTYPE *f = (fmi3FreeInstanceTYPE *)resolve("fmi3FreeInstance");
+    if (f) f(c);
+}
+
+/* the rest, as fmi3FunctionTypes.h declares them */
+fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories, const fmi3String
+    categories[]) CALL(fmi3SetDebugLogging, c, loggingOn, nCategories, categories)
+fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+    fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
+    CALL(fmi3EnterInitializationMode, c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime)
+fmi3Status fmi3ExitInitializationMode(fmi3Instance c) CALL(fmi3ExitInitializationMode, c)
+fmi3Status fmi3EnterEventMode(fmi3Instance c) CALL(fmi3EnterEventMode, c)
+fmi3Status fmi3Terminate(fmi3Instance c) CALL(fmi3Terminate, c)
+fmi3Status fmi3Reset(fmi3Instance c) CALL(fmi3Reset, c)
+fmi3Status fmi3GetFloat32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Float32 values[], size_t nValues)
+    CALL(fmi3GetFloat32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Float64 values[], size_t nValues)
+    CALL(fmi3GetFloat64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetInt8(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int8
+    values[], size_t nValues) CALL(fmi3GetInt8, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetUInt8(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3UInt8 values[], size_t nValues) CALL(fmi3GetUInt8, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetInt16(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Int16 values[], size_t nValues) CALL(fmi3GetInt16, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetUInt16(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3UInt16 values[], size_t nValues) CALL(fmi3GetUInt16, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Int32 values[], size_t nValues) CALL(fmi3GetInt32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetUInt32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3UInt32 values[], size_t nValues) CALL(fmi3GetUInt32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetInt64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Int64 values[], size_t nValues) CALL(fmi3GetInt64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetUInt64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3UInt64 values[], size_t nValues) CALL(fmi3GetUInt64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Boolean values[], size_t nValues)
+    CALL(fmi3GetBoolean, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3String values[], size_t nValues) CALL(fmi3GetString, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, size_t
+    valueSizes[], fmi3Binary values[], size_t nValues)
+    CALL(fmi3GetBinary, c, valueReferences, nValueReferences, valueSizes, values, nValues)
+fmi3Status fmi3GetClock(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Clock values[]) CALL(fmi3GetClock, c, valueReferences, nValueReferences, values)
+fmi3Status fmi3SetFloat32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Float32 values[], size_t nValues)
+    CALL(fmi3SetFloat32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Float64 values[], size_t nValues)
+    CALL(fmi3SetFloat64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetInt8(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Int8 values[], size_t nValues) CALL(fmi3SetInt8, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetUInt8(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3UInt8 values[], size_t nValues) CALL(fmi3SetUInt8, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetInt16(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Int16 values[], size_t nValues) CALL(fmi3SetInt16, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetUInt16(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3UInt16 values[], size_t nValues) CALL(fmi3SetUInt16, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Int32 values[], size_t nValues) CALL(fmi3SetInt32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetUInt32(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3UInt32 values[], size_t nValues) CALL(fmi3SetUInt32, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetInt64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Int64 values[], size_t nValues) CALL(fmi3SetInt64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetUInt64(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3UInt64 values[], size_t nValues) CALL(fmi3SetUInt64, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Boolean values[], size_t nValues)
+    CALL(fmi3SetBoolean, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3String values[], size_t nValues) CALL(fmi3SetString, c, valueReferences, nValueReferences, values, nValues)
+fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    size_t valueSizes[], const fmi3Binary values[], size_t nValues)
+    CALL(fmi3SetBinary, c, valueReferences, nValueReferences, valueSizes, values, nValues)
+fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences, const
+    fmi3Clock values[]) CALL(fmi3SetClock, c, valueReferences, nValueReferences, values)
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReference valueReference, size_t*
+    nDependencies) CALL(fmi3GetNumberOfVariableDependencies, c, valueReference, nDependencies)
+fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference dependent, size_t
+    elementIndicesOfDependent[], fmi3ValueReference independents[], size_t elementIndicesOfIndependents[],
+    fmi3DependencyKind dependencyKinds[], size_t nDependencies)
+    CALL(fmi3GetVariableDependencies, c, dependent, elementIndicesOfDependent, independents,
+         elementIndicesOfIndependents, dependencyKinds, nDependencies)
+fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* FMUState) CALL(fmi3GetFMUState, c, FMUState)
+fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState) CALL(fmi3SetFMUState, c, FMUState)
+fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState* FMUState) CALL(fmi3FreeFMUState, c, FMUState)
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t* size)
+    CALL(fmi3SerializedFMUStateSize, c, FMUState, size)
+fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size)
+    CALL(fmi3SerializeFMUState, c, FMUState, serializedState, size)
+fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[], size_t size, fmi3FMUState*
+    FMUState) CALL(fmi3DeserializeFMUState, c, serializedState, size, FMUState)
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns, const
+    fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
+    size_t nSensitivity)
+    CALL(fmi3GetDirectionalDerivative, c, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity,
+         nSensitivity)
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns, const
+    fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
+    size_t nSensitivity)
+    CALL(fmi3GetAdjointDerivative, c, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity,
+         nSensitivity)
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance c) CALL(fmi3EnterConfigurationMode, c)
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) CALL(fmi3ExitConfigurationMode, c)
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+    nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
+    CALL(fmi3GetIntervalDecimal, c, valueReferences, nValueReferences, intervals, qualifiers)
+fmi3Status fmi3GetIntervalFraction(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+    nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[])
+    CALL(fmi3GetIntervalFraction, c, valueReferences, nValueReferences, counters, resolutions, qualifiers)
+fmi3Status fmi3GetShiftDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3Float64 shifts[]) CALL(fmi3GetShiftDecimal, c, valueReferences, nValueReferences, shifts)
+fmi3Status fmi3GetShiftFraction(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    fmi3UInt64 counters[], fmi3UInt64 resolutions[])
+    CALL(fmi3GetShiftFraction, c, valueReferences, nValueReferences, counters, resolutions)
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+    nValueReferences, const fmi3Float64 intervals[])
+    CALL(fmi3SetIntervalDecimal, c, valueReferences, nValueReferences, intervals)
+fmi3Status fmi3SetIntervalFraction(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+    nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
+    CALL(fmi3SetIntervalFraction, c, valueReferences, nValueReferences, counters, resolutions)
+fmi3Status fmi3SetShiftDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    const fmi3Float64 shifts[]) CALL(fmi3SetShiftDecimal, c, valueReferences, nValueReferences, shifts)
+fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+    const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
+    CALL(fmi3SetShiftFraction, c, valueReferences, nValueReferences, counters, resolutions)
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) CALL(fmi3EvaluateDiscreteStates, c)
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean* discreteStatesNeedUpdate, fmi3Boolean*
+    terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged, fmi3Boolean*
+    valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime)
+    CALL(fmi3UpdateDiscreteStates, c, discreteStatesNeedUpdate, terminateSimulation,
+         nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined,
+         nextEventTime)
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) CALL(fmi3EnterContinuousTimeMode, c)
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean*
+    enterEventMode, fmi3Boolean* terminateSimulation)
+    CALL(fmi3CompletedIntegratorStep, c, noSetFMUStatePriorToCurrentPoint, enterEventMode, terminateSimulation)
+fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) CALL(fmi3SetTime, c, time)
+fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 continuousStates[], size_t nContinuousStates)
+    CALL(fmi3SetContinuousStates, c, continuousStates, nContinuousStates)
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 derivatives[], size_t nContinuousStates)
+    CALL(fmi3GetContinuousStateDerivatives, c, derivatives, nContinuousStates)
+fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 eventIndicators[], size_t nEventIndicators)
+    CALL(fmi3GetEventIndicators, c, eventIndicators, nEventIndicators)
+fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 continuousStates[], size_t nContinuousStates)
+    CALL(fmi3GetContinuousStates, c, continuousStates, nContinuousStates)
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[], size_t nContinuousStates)
+    CALL(fmi3GetNominalsOfContinuousStates, c, nominals, nContinuousStates)
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t* nEventIndicators)
+    CALL(fmi3GetNumberOfEventIndicators, c, nEventIndicators)
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t* nContinuousStates)
+    CALL(fmi3GetNumberOfContinuousStates, c, nContinuousStates)
+fmi3Status fmi3EnterStepMode(fmi3Instance c) CALL(fmi3EnterStepMode, c)
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+    nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues)
+    CALL(fmi3GetOutputDerivatives, c, valueReferences, nValueReferences, orders, values, nValues)
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+    fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean* eventHandlingNeeded, fmi3Boolean*
+    terminateSimulation, fmi3Boolean* earlyReturn, fmi3Float64* lastSuccessfulTime)
+    CALL(fmi3DoStep, c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint,
+         eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime)
+fmi3Status fmi3ActivateModelPartition(fmi3Instance c, fmi3ValueReference clockReference, fmi3Float64 activationTime)
+    CALL(fmi3ActivateModelPartition, c, clockReference, activationTime)
+#else
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -184,3 +397,4 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     CALL(fmi2GetBooleanStatus, c, s, v)
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v)
     CALL(fmi2GetStringStatus, c, s, v)
+#endif

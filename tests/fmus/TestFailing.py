@@ -2,7 +2,7 @@
 from pythonfmu import Fmi2Causality as C
 from pythonfmu.enums import Fmi2Status
 
-from hvsc_fmi import DescribedSlave
+from hvsc_tests.fmu_src.fmi2 import DescribedSlave
 
 
 class TestFailing(DescribedSlave):

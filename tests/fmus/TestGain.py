@@ -1,7 +1,7 @@
 """y = k x at once: direct feedthrough."""
 from pythonfmu import Fmi2Causality as C
 
-from hvsc_fmi import DescribedSlave
+from hvsc_tests.fmu_src.fmi2 import DescribedSlave
 
 
 class TestGain(DescribedSlave):

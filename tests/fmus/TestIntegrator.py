@@ -1,7 +1,7 @@
 """dy/dt = u integrated exactly over a step (u held): no direct feedthrough."""
 from pythonfmu import Fmi2Causality as C
 
-from hvsc_fmi import DescribedSlave
+from hvsc_tests.fmu_src.fmi2 import DescribedSlave
 
 
 class TestIntegrator(DescribedSlave):

@@ -1,4 +1,4 @@
-"""A guard against the Fatal path of pythonfmu's and pythonfmu3's binaries (bundled into every FMU).
+"""A guard against the Fatal path of pythonfmu's and pythonfmu3's binaries (both editions, fmi2 and fmi3).
 
 On an exception in a callback, the wrapper's PySlaveInstance releases the slave, its class and its log
 queue in its exception handler and again when the instance is freed (cleanPyObject runs twice and keeps
@@ -25,9 +25,9 @@ def survive_fatal(method):
     return guarded
 
 
-def guard(cls, base, names):
-    """Wrap the callbacks `names` of cls, its own or inherited from `base`, in survive_fatal."""
+def guard(cls, names):
+    """Wrap the callbacks `names` of cls, its own or inherited, in survive_fatal."""
     for name in names:
-        method = cls.__dict__.get(name, getattr(base, name, None))
+        method = getattr(cls, name, None)
         if method is not None:
             setattr(cls, name, survive_fatal(method))

@@ -1,6 +1,6 @@
-"""What the FMI 2.0 and FMI 3.0 plant wrappers share: the model built lazily from the parameters set so
-far, the command held, one exchange step advanced (bundled into both)."""
-from hvsc_model.plant import HydraulicActuator as Model
+"""The plant wrapper's bookkeeping: the model built lazily from the parameters set so far, the command held,
+one exchange step advanced."""
+from ..plant import HydraulicActuator as Model
 
 
 class PlantSlot:

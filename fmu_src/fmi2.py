@@ -1,0 +1,66 @@
+"""The FMI 2.0 edition of a wrapper (pythonfmu): its declarations as pythonfmu variables, and what pythonfmu
+leaves out of a model description (units, ranges, dependencies, initial unknowns) added; its callbacks
+guarded (guard.py)."""
+from pythonfmu import Boolean, Fmi2Slave, Integer, Real
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+
+from ..hvsc_spec import BASE_UNITS
+from .declared import Declared, bound_text, unit_definitions
+from .guard import guard
+
+_TYPES = {float: Real, int: Integer, bool: Boolean}
+
+# The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
+CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
+             "terminate", "get_real", "get_integer", "get_boolean", "get_string",
+             "set_real", "set_integer", "set_boolean", "set_string")
+
+
+class Edition:
+    """Mixed in between a wrapper and Fmi2Slave: class X(Wrapper, Edition, Fmi2Slave)."""
+    Status = Fmi2Status
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        guard(cls, CALLBACKS)
+
+    def _register(self, d, getter, setter, start):
+        options = dict(variability=Fmi2Variability[d.variability])
+        if d.initial:
+            options["initial"] = Fmi2Initial[d.initial]
+        self.register_variable(_TYPES[d.kind](d.name, causality=Fmi2Causality[d.causality], description=d.description,
+                                              getter=getter, setter=setter, start=start, **options))
+
+    def to_xml(self, model_options=dict()):
+        root = super().to_xml(model_options)
+        variables = root.find("ModelVariables")
+        index = {}
+        for i, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+            index[sv.get("name")] = i
+            d, typed = self.declared.get(sv.get("name")), sv[0]
+            if d is None:
+                continue
+            if d.unit and typed.tag == "Real":   # FMI 2: units on Reals only
+                typed.set("unit", d.unit)
+            for key in ("min", "max"):
+                if getattr(d, key) is not None:
+                    typed.set(key, bound_text(getattr(d, key), d.kind))
+        unit_definitions(root, {u for sv in variables.iter("Real") for u in [sv.get("unit")] if u}, BASE_UNITS)
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = structure.makeelement("Outputs", {})
+        initial = structure.makeelement("InitialUnknowns", {})
+        for d in self.declared.values():
+            if d.causality == "output":
+                deps = " ".join(str(index[n]) for n in d.depends)
+                outputs.append(outputs.makeelement("Unknown", {"index": str(index[d.name]), "dependencies": deps}))
+                initial.append(initial.makeelement("Unknown", {"index": str(index[d.name])}))
+        if len(outputs):
+            structure.append(outputs)
+            structure.append(initial)
+        return root
+
+
+class DescribedSlave(Declared, Edition, Fmi2Slave):
+    """A plain FMI 2.0 slave with the project's declarations (the test FMUs subclass it)."""

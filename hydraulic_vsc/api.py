@@ -27,16 +27,24 @@ def project_models(scenario, swap=None):
     return sorted({str(e) for e in entries if isinstance(e, str) and e in builder.FMUS})
 
 
+def project_fmu(model, build_dir="build"):
+    """The project's FMU `model` (FMI 2.0, or its FMI 3.0 edition, e.g. HydraulicActuator3), built when
+    missing or stale."""
+    fmi = 3 if model in builder.FMUS3 else 2
+    return builder.ensure_built(build_dir, [model], fmi=fmi)[model][0]
+
+
 def resolve_fmus(scenario, swap=None, build_dir="build"):
-    """{instance: .fmu path}, building the project's FMUs when missing or stale; `swap` replaces entries."""
+    """{instance: .fmu path}, building the project's FMUs (of either FMI version) when missing or stale; `swap`
+    replaces entries."""
     swap = swap or {}
     paths = {}
     for instance, entry in scenario.fmus.items():
         entry = swap.get(instance) or entry
         if not isinstance(entry, (str, os.PathLike)):
             raise CosimError(f"fmus.{instance} must be a model name or a path to an .fmu file")
-        if str(entry) in builder.FMUS:
-            paths[instance] = builder.ensure_built(build_dir, [str(entry)])[str(entry)][0]
+        if str(entry) in builder.FMUS + builder.FMUS3:
+            paths[instance] = project_fmu(str(entry), build_dir)
         elif instance in swap:  # a swapped-in path is the user's, relative to where they are
             paths[instance] = Path(entry)
         else:
@@ -141,12 +149,15 @@ def run_system(system, sc, step=None, stop_time=None, coupling=None, real_time=F
 
 
 def export_ssp(scenario, out, set=None, swap=None, names=None, scale=None, build_dir="build"):
-    """Write a scenario, with its FMUs, as an SSP 1.0 archive (see hydraulic_vsc.ssp); return its path."""
+    """Write a scenario, with its FMUs, as an SSP 1.0 archive (see hydraulic_vsc.ssp); return its path. The
+    signals' sources are SignalSource FMUs of FMI 3.0 when all the scenario's FMUs are, else of FMI 2.0."""
     from . import ssp
     sc = load_scenario(scenario)
     sc = adjusted(sc, names, scale)
-    source = builder.ensure_built(build_dir, ["SignalSource"])["SignalSource"][0]
-    return ssp.export(sc, resolve_fmus(sc, swap, build_dir), source, out, parameters=set)
+    fmus = resolve_fmus(sc, swap, build_dir)
+    fmi3 = bool(fmus) and all(FMU(path, instance).fmi3 for instance, path in fmus.items())
+    source = project_fmu("SignalSource3" if fmi3 else "SignalSource", build_dir)
+    return ssp.export(sc, fmus, source, out, parameters=set)
 
 
 def scaled(connections, scale):

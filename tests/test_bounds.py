@@ -11,10 +11,11 @@ from hydraulic_vsc.master import FMU, CoSimulation
 
 
 @pytest.fixture(scope="module")
-def fmus(fmu_dir, tmp_path_factory):
+def fmus(fmu_dir, request):
     paths = {model: fmu_dir / f"{model}.fmu" for model in build.FMUS}
     if importlib.util.find_spec("pythonfmu3") is not None:
-        paths.update({m: build.build(m, tmp_path_factory.mktemp("fmi3"), fmi=3) for m in build.FMUS3})
+        fmu3_dir = request.getfixturevalue("fmu3_dir")
+        paths.update({m: fmu3_dir / f"{m}.fmu" for m in build.FMUS3})
     return paths
 
 

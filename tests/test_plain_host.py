@@ -6,6 +6,7 @@ from its own resources folder: FMUs of one build or of two, in any order, alone,
 pythonfmu FMU whose modules are named like ours, each run their own code. The host's scripts here also put
 modules named `plant`, `controller`, `hvsc_spec` and `fmu_src` first on sys.path that fail when imported.
 """
+import importlib.util
 import json
 import os
 import subprocess
@@ -126,16 +127,21 @@ print(json.dumps(rounds))
 ''' % (STEPS * H, H)
 
 
-def test_each_fmu_in_turn_twice_over_in_one_plain_process(plain_python, fmu_dir, other_pythonfmu, tmp_path):
-    """simulate_fmu of the four FMUs one after the other, twice, after another pythonfmu FMU each time: fmpy
-    removes each unzip folder after the run, which once left the next FMU without its modules."""
-    paths = {model: str(fmu_dir / f"{model}.fmu") for model in build.FMUS}
-    cases = [(paths[m], CASES[m], outputs_of(paths[m])) for m in build.FMUS]
+def test_each_fmu_in_turn_twice_over_in_one_plain_process(plain_python, fmu_dir, other_pythonfmu, request,
+                                                          tmp_path):
+    """simulate_fmu of the four FMUs one after the other, and of their FMI 3.0 editions (with pythonfmu3), twice,
+    after another pythonfmu FMU each time: fmpy removes each unzip folder after the run, which once left the
+    next FMU without its modules."""
+    paths = [(model, str(fmu_dir / f"{model}.fmu")) for model in build.FMUS]
+    if importlib.util.find_spec("pythonfmu3") is not None:
+        fmu3_dir = request.getfixturevalue("fmu3_dir")
+        paths += [(model, str(fmu3_dir / f"{model}3.fmu")) for model in build.FMUS]
+    cases = [(path, CASES[model], outputs_of(path)) for model, path in paths]
     rounds = run_plain(plain_python, TURNS, json.dumps(cases), other_pythonfmu, tmp_path=tmp_path)
-    for model in build.FMUS:
-        expected = master_run(paths[model], CASES[model])
+    for model, path in paths:
+        expected = master_run(path, CASES[model])
         assert all(np.any(np.array(v) != 0) for v in expected.values()), model   # no output idle at zero
-        first, second = (got[paths[model]] for got in rounds)
+        first, second = (got[path] for got in rounds)
         assert first == second, model   # to the bit: the second round runs the same code
         for name, values in expected.items():
             # simulate_fmu steps from t_n to start + (n + 1) h, a step a bit off h now and then, where the master

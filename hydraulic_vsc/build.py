@@ -161,7 +161,8 @@ _own("{package}")
 # a module of the package, <package>.fmu, and the script only imports it. findClass also Py_DECREFs the
 # script module's dict, a borrowed reference: the script takes one reference a run to match, or the dict
 # would be freed under the module.
-SCRIPT2 = '''"""pythonfmu's script of {model}: its code is the package {package} beside it (see hydraulic_vsc/build.py)."""
+SCRIPT2 = '''"""pythonfmu's script of {model}: its code is the package {package} beside it
+(see hydraulic_vsc/build.py)."""
 import ctypes
 {loader}
 from {package}.fmu import {model}  # noqa: E402
@@ -179,7 +180,8 @@ class {model}(Wrapper, Edition, Fmi2Slave):
     """{wrapper} as an FMI 2.0 co-simulation slave."""
 '''
 # pythonfmu3 imports the script once a process and finds the class by a line `class X(... Fmi3Slave ...):`
-SCRIPT3 = '''"""pythonfmu3's script of {model}: its code is the package {package} beside it (see hydraulic_vsc/build.py)."""
+SCRIPT3 = '''"""pythonfmu3's script of {model}: its code is the package {package} beside it
+(see hydraulic_vsc/build.py)."""
 from pythonfmu3 import Fmi3Slave
 {loader}
 from {package}.fmu_src.fmi3 import Edition  # noqa: E402

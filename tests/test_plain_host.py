@@ -254,7 +254,8 @@ def test_two_builds_of_the_plant_that_differ_in_one_constant_each_run_their_own(
     assert "_p(2650 * PSI," in text
     (changed / "parameters.py").write_text(text.replace("_p(2650 * PSI,", "_p(2000 * PSI,"))
     original = build._package_dir
-    monkeypatch.setattr(build, "_package_dir", lambda name: changed if name == "hydraulic_vsc.plant" else original(name))
+    monkeypatch.setattr(build, "_package_dir",
+                        lambda name: changed if name == "hydraulic_vsc.plant" else original(name))
     other = build.build("HydraulicActuator", tmp_path / "other", compiled=False)
     monkeypatch.undo()
     ours = fmu_dir / "HydraulicActuator.fmu"

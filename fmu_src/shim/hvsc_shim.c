@@ -142,7 +142,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
-                                          fmi3Boolean logging, fmi3InstanceEnvironment env, fmi3LogMessageCallback log) {
+                                          fmi3Boolean logging, fmi3InstanceEnvironment env,
+                                          fmi3LogMessageCallback log) {
     fmi3InstantiateModelExchangeTYPE *f = (fmi3InstantiateModelExchangeTYPE *)resolve("fmi3InstantiateModelExchange");
     if (!f) { cannot_load(name, env, log); return NULL; }
     return f(name, token, resources, visible, logging, env, log);

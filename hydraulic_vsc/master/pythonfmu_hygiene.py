@@ -15,6 +15,10 @@ into sys.modules, which all FMUs of a process share. Around each instantiation (
 - the finder serves a name to code that is not the FMU's only during the instantiation (pythonfmu's C++
   imports the script), so a user's module of the same name is found as usual at any other time.
 Only folders with a resources/ subfolder are touched: for an FMU without Python this is a no-op.
+The project's own FMUs need only the sys.path part: each carries its code as a package named after a digest
+of its sources and imports it from its own folder (hydraulic_vsc/build.py), so they run side by side in any
+host (tests/test_plain_host.py, without this module). The rest is for other tools' pythonfmu FMUs, which
+commonly share module names (every one carries a `pythonfmu` package; scripts and helpers are named alike).
 What two FMUs with the same module names, alive at once, import after their instantiation is the one
 sys.modules entry (the first import is served from the importer's own folder).
 """

@@ -73,12 +73,18 @@ int main(int argc, char **argv) {
             return 5;
         }
         for (k = 0; k < steps; k++) {
-            if (fmi3SetFloat64(c3, in_vr, n_in, in_value, n_in) > fmi3Warning) { fprintf(stderr, "set failed\n"); return 6; }
+            if (fmi3SetFloat64(c3, in_vr, n_in, in_value, n_in) > fmi3Warning) {
+                fprintf(stderr, "set failed\n");
+                return 6;
+            }
             if (fmi3DoStep(c3, k * h, h, fmi3True, &event, &terminate, &early, &last) > fmi3Warning) {
                 fprintf(stderr, "doStep failed\n");
                 return 7;
             }
-            if (fmi3GetFloat64(c3, out_vr, n_out, out_value, n_out) > fmi3Warning) { fprintf(stderr, "get failed\n"); return 8; }
+            if (fmi3GetFloat64(c3, out_vr, n_out, out_value, n_out) > fmi3Warning) {
+                fprintf(stderr, "get failed\n");
+                return 8;
+            }
             for (i = 0; i < n_out; i++) printf(i ? ",%.17g" : "%.17g", out_value[i]);
             printf("\n");
         }

@@ -170,5 +170,6 @@ def test_the_wheel_installs_one_top_level_name(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert top == {"hydraulic_vsc"}
-    for module in ("plant/model.py", "controller/law.py", "hvsc_spec/signals.py", "fmu_src/hvsc_fmi.py"):
+    for module in ("plant/model.py", "controller/law.py", "hvsc_spec/signals.py", "fmu_src/fmi2.py",
+                   "fmu_src/fmi3.py", "fmu_src/declared.py", "fmu_src/shim/hvsc_shim.c"):
         assert f"hydraulic_vsc/{module}" in names

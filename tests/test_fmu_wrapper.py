@@ -3,7 +3,7 @@
 pythonfmu 0.7.0 turns an exception raised in a slave into fmi2Fatal and then releases the slave,
 its class and its log queue twice: once in its exception handler and again in fmi2FreeInstance.
 The dangling objects crash the host's garbage collector later, at random (seen in the test suite
-and in a core dump). hvsc_fmi's guard takes one reference each when an exception escapes.
+and in a core dump). fmu_src/guard.py takes one reference each when an exception escapes.
 """
 import gc
 import sys

@@ -101,25 +101,30 @@ def interface_check(path, instance=None, names=None):
 
 
 def describe(path):
-    """hydraulic-vsc info: the FMU's interface as text, every variable with its type, unit, start, range (an
-    Enumeration's items) and description."""
+    """hydraulic-vsc info: the FMU's interface as text, under column headers, every variable with its type,
+    unit, variability (which parameters are tunable), start, range (an Enumeration's items) and description."""
     check_archive(path, "FMU")   # first, so that a damaged archive is named as such, without an instance
     fmu = FMU(path, "fmu")
     md = fmu.md
     lines = [f"{md.modelName} (FMI {md.fmiVersion} co-simulation, {md.generationTool})"] + \
         ([md.description] if md.description else [])
+    row = "  {:<16}{:<12}{:<8}{:<12}{:<22}{:<17} {}"
     for causality in ("input", "output", "parameter"):
         names = fmu.names(causality)
         if names:
-            lines.append(f"\n{causality}s:")
+            lines += [f"\n{causality}s:", row.format("name", "type", "unit", "variability", "start", "range",
+                                                     "description").rstrip()]
         for name in names:
             v = fmu.variables[name]
             rng = f"[{v.min if v.min is not None else ''}, {v.max if v.max is not None else ''}]" \
                 if v.min is not None or v.max is not None else ""
             items = getattr(v.declaredType, "items", None) if v.type == "Enumeration" else None
             rng = "{" + ", ".join(f"{i.name}={i.value}" for i in items) + "}" if items else rng
-            lines.append(f"  {name:<16}{v.type:<12}{v.unit or '':<8}{'' if v.start is None else v.start:<22}"
-                         f"{rng:<17} {v.description or ''}")
+            lines.append(row.format(name, v.type, v.unit or "", v.variability or "",
+                                    "" if v.start is None else v.start, rng, v.description or "").rstrip())
+    if any(fmu.variables[n].variability == "tunable" for n in fmu.names("parameter")):
+        lines.append("\ntunable parameters may change during a run (an event, an input table's column); fixed ones "
+                     "are set before it")
     return "\n".join(lines)
 
 

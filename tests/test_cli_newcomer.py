@@ -225,3 +225,15 @@ def test_a_misspelt_name_gets_did_you_mean(tmp_path, fmu_dir, args, hint):
     args = [str(fmu_dir / "HydraulicActuator.fmu") if a == "PLANT" else a for a in args]
     done = cli(*args, "--build-dir", fmu_dir, cwd=tmp_path)
     assert done.returncode == 2 and hint in done.stderr and done.stderr.count("\n") == 1, done.stderr
+
+
+def test_info_has_column_headers_and_marks_the_tunable_parameters(tmp_path, fmu_dir):
+    done = cli("info", fmu_dir / "HydraulicActuator.fmu", cwd=tmp_path)
+    lines = done.stdout.splitlines()
+    header = lines[lines.index("parameters:") + 1].split()
+    assert header == ["name", "type", "unit", "variability", "start", "range", "description"]
+    rows = {line.split()[0]: line.split() for line in lines[lines.index("parameters:") + 2:] if line.startswith("  ")}
+    assert rows["tau"][1:4] == ["Real", "s", "tunable"] and rows["k_sp"][3] == "fixed"   # as README's list
+    assert rows["valve_stuck"][1:3] == ["Boolean", "tunable"]   # no unit: the columns still line up
+    assert lines[lines.index("parameters:") + 1].index("variability") == lines[
+        next(i for i, line in enumerate(lines) if line.startswith("  tau "))].index("tunable")

@@ -8,6 +8,7 @@
 import csv
 import dataclasses
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -102,6 +103,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
     sc = adjusted(load_scenario(scenario), names, scale, feedthrough, tolerance)
     system = system_of(sc, resolve_fmus(sc, swap, build_dir), {**sc.parameters, **(set or {})}, verbose=verbose,
                        isolate=isolate, timeout=timeout)
+    warn_unconnected(system)
     sink = StreamingCSV(stream_to) if stream_to is not None else None
     try:
         results = run_system(system, sc, step, stop_time, coupling, real_time, sink)
@@ -131,6 +133,18 @@ def system_of(sc, fmus, parameters=None, **options):
     isolate, timeout (CoSimulation)."""
     return CoSimulation(fmus, sc.connections, sc.signals, parameters, folder=sc.folder, names=sc.names,
                         events=sc.events, feedthrough=sc.feedthrough, inputs=sc.inputs, **options)
+
+
+class UnconnectedInput(UserWarning):
+    """An input that nothing drives keeps its start value for the whole run (CoSimulation.unconnected)."""
+
+
+def warn_unconnected(system):
+    """A warning (UnconnectedInput) for each input of `system` that nothing drives, naming the value it keeps."""
+    for name, start, unit in system.unconnected():
+        warnings.warn(UnconnectedInput(f"{name} is connected to nothing (no connection, signal, table or --set): "
+                                       f"it keeps its start value, {start}{f' {unit}' if unit else ''}, "
+                                       f"throughout"), stacklevel=2)
 
 
 def run_system(system, sc, step=None, stop_time=None, coupling=None, real_time=False, sink=None):

@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 # only what `run` needs: sweep, plots (matplotlib), report (scipy), ssp come with their commands
@@ -266,8 +267,14 @@ def check_outputs(args):
         check_output_folder(args.build_dir, "--build-dir", probe=False)
 
 
+def _warning(message, category, filename, lineno, file=None, line=None):
+    """A warning as one line of the tool's, without the source line Python would show."""
+    print(f"hydraulic-vsc: warning: {message}", file=sys.stderr)
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
+    warnings.showwarning = _warning
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _stop)
     try:

@@ -237,3 +237,30 @@ def test_info_has_column_headers_and_marks_the_tunable_parameters(tmp_path, fmu_
     assert rows["valve_stuck"][1:3] == ["Boolean", "tunable"]   # no unit: the columns still line up
     assert lines[lines.index("parameters:") + 1].index("variability") == lines[
         next(i for i, line in enumerate(lines) if line.startswith("  tau "))].index("tunable")
+
+
+UNCONNECTED = ('{"base": "baseline", "connections": [["plant.F", "controller.F"], ["plant.p_i", "controller.p_i"], '
+               '["plant.p_o", "controller.p_o"], ["controller.u", "plant.u"]]}')   # controller.v left out
+WARNING = ("hydraulic-vsc: warning: controller.v is connected to nothing (no connection, signal, table or --set): "
+           "it keeps its start value, 0 m/s, throughout\n")
+
+
+def test_an_unconnected_input_is_warned_about_once(tmp_path, fmu_dir):
+    (tmp_path / "u.json").write_text(UNCONNECTED)
+    short = ["--build-dir", fmu_dir, "--stop-time", "5.1"]
+    run = cli("run", "u.json", *short, cwd=tmp_path)
+    assert run.returncode == 0 and run.stderr == WARNING
+    assert cli("run", "u.json", *short, "--set", "controller.v=0", cwd=tmp_path).stderr == ""   # set: meant
+    swept = cli("sweep", "u.json", *short, "--vary", "controller.K_sigma=1000,2000", "--workers", "1", cwd=tmp_path)
+    assert swept.returncode == 0 and swept.stderr.count("warning") == 1 and WARNING in swept.stderr   # not per run
+
+
+def test_an_input_documented_as_meant_unconnected_is_not_warned_about(fmu_dir):
+    from hydraulic_vsc import api
+    sc = api.load_scenario()
+    sc.connections = [c for c in sc.connections if c[1] != "controller.v"]
+    system = api.system_of(sc, api.resolve_fmus(sc, None, fmu_dir))
+    [(name, start, unit)] = system.unconnected()
+    assert (name, float(start), unit) == ("controller.v", 0.0, "m/s")
+    system.fmus["controller"].variables["v"].description = "measured piston velocity (0 when unconnected)"
+    assert system.unconnected() == []

@@ -131,6 +131,7 @@ class CoSimulation:
             _drive(driven, dest, "a signal")
             self.signals[dest] = self._signal(dest, spec, folder)
         self.events = self._tables(inputs or {}, folder, driven) + [self._event(event) for event in events or ()]
+        self.driven = driven
         self.events.sort(key=lambda e: e[0])
         self.parameters = self.checked(parameters)
 
@@ -231,6 +232,20 @@ class CoSimulation:
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
         return typed
+
+    def unconnected(self):
+        """[(INSTANCE.INPUT, its start value, its unit)] of the inputs that nothing drives (no connection,
+        signal or table) and no parameter value sets, so that they keep their start value for the whole run;
+        an input whose description says what it does unconnected ("... when unconnected") is left out: its
+        model documents that start value as meant."""
+        left = []
+        for instance, fmu in self.fmus.items():
+            for name in fmu.names("input"):
+                full, var = f"{instance}.{name}", fmu.variables[name]
+                if full in self.driven or full in self.parameters or "unconnected" in (var.description or "").lower():
+                    continue
+                left.append((full, var.start, unit_of(var)))
+        return left
 
     def _conversion(self, source, dest, unit_a, unit_b):
         """(factor, offset) from unit_a to unit_b by the FMUs' BaseUnit definitions, or None."""

@@ -95,3 +95,5 @@ def check_points(sc, fmus, parameters, points):
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
         system = system or api.system_of(sc, fmus)
         system.checked({**parameters, **settings})
+    system.parameters = system.checked({**parameters, **split_point(points[0])[0]})   # all set the same names
+    api.warn_unconnected(system)

@@ -206,7 +206,9 @@ def read_csv(path) -> Results:
     try:
         with open(path, newline="") as f:
             header = next(csv.reader(f), None)
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        with warnings.catch_warnings():   # a file without rows gets this function's own error below
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     except (OSError, ValueError, UnicodeDecodeError) as e:
         raise CosimError(f"cannot read results {path}: {getattr(e, 'strerror', None) or e}") from None
     if not header or header[0] != "time" or data.shape[1] != len(header) or len(data) < 2:

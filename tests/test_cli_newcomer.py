@@ -264,3 +264,17 @@ def test_an_input_documented_as_meant_unconnected_is_not_warned_about(fmu_dir):
     assert (name, float(start), unit) == ("controller.v", 0.0, "m/s")
     system.fmus["controller"].variables["v"].description = "measured piston velocity (0 when unconnected)"
     assert system.unconnected() == []
+
+
+def test_plot_of_an_empty_file_and_a_c_build_into_no_folder_are_one_line(tmp_path):
+    from hydraulic_vsc import yardstick
+    from hydraulic_vsc.master import CosimError
+    (tmp_path / "empty.csv").write_text("")
+    done = cli("plot", "empty.csv", cwd=tmp_path)
+    assert done.returncode == 2 and done.stderr == ("hydraulic-vsc: error: empty.csv is not a result file of this "
+                                                    "tool (time, then INSTANCE.VARIABLE columns)\n")   # no warning
+    with pytest.raises(CosimError, match="cannot build HydraulicPlantC.fmu into .*missing: no such folder"):
+        yardstick.build("HydraulicPlantC", tmp_path / "missing")
+    (tmp_path / "Bad.c").write_text("int f( {")
+    with pytest.raises(CosimError, match=r"gcc could not compile .*Bad\.c: .*error"):
+        yardstick.build("Bad", tmp_path, sources=tmp_path)

@@ -18,10 +18,18 @@ def build(name, out_dir, sources=SOURCES):
     if shutil.which("gcc") is None:
         raise CosimError("gcc is needed to build the C plant FMU")
     out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise CosimError(f"cannot build {name}.fmu into {out_dir}: no such folder")
+    source = Path(sources) / f"{name}.c"
+    if not source.is_file():
+        raise CosimError(f"cannot build {name}.fmu: no {source}")
     binary = out_dir / f"{name}.so"
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-parameter", f"-I{headers}", f"-I{SOURCES}",
-                    str(Path(sources) / f"{name}.c"), "-o", str(binary), "-lm"], check=True, capture_output=True)
+    done = subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-parameter", f"-I{headers}",
+                           f"-I{SOURCES}", str(source), "-o", str(binary), "-lm"], capture_output=True, text=True)
+    if done.returncode != 0:
+        errors = [line for line in done.stderr.splitlines() if "error" in line] or done.stderr.splitlines() or ["?"]
+        raise CosimError(f"gcc could not compile {source}: {errors[0]}")
     fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as z:
         z.write(Path(sources) / f"{name}.xml", "modelDescription.xml")

@@ -34,9 +34,29 @@ def hydraulic_stiffness(p: ControllerParameters) -> float:
     return (p.A_i ** 2 + p.A_o ** 2) * p.beta / p.V_i
 
 
-def rate_scale(p: ControllerParameters) -> float:
-    """g = 1 + (1 - lambda_v) k_h / k_e [1]: the valve flow per unit of force rate against the compliant load."""
-    return 1.0 + (1.0 - p.lambda_v) * hydraulic_stiffness(p) / p.k_e
+def rate_scale(p: ControllerParameters, k_e: float = None) -> float:
+    """g = 1 + (1 - lambda_v) k_h / k_e [1]: the valve flow per unit of force rate against the compliant load,
+    with the controller's nominal k_e or the k_e [N/m] given (structure 3's estimate)."""
+    return 1.0 + (1.0 - p.lambda_v) * hydraulic_stiffness(p) / (p.k_e if k_e is None else k_e)
+
+
+def valve_command(p: ControllerParameters, r_f: float, v: float, p_i: float, p_o: float, a: float,
+                  k_e: float = None) -> Command:
+    """The command of structures 2 and 3: lambda_v of eq (22)'s velocity term and the filtered rate demand r_f
+    [N/s] scaled by g (rate_scale, with k_e), over k_sp xi; sigma is left 0 for the caller to fill in."""
+    velocity = p.lambda_v * velocity_term(p, v, a)
+    rate = p.V_i / p.beta * rate_scale(p, k_e) * r_f
+    k = p.k_sp * xi(p, p_i, p_o, extending=velocity + rate >= 0.0)
+    u_c, u_n = velocity / k, rate / k
+    u = min(max(u_c + u_n, -p.u_max), p.u_max)
+    return Command(u, u_c, u_n, 0.0, k / p.k_sp)
+
+
+def low_pass(T: float, previous, h: float, value: float) -> float:
+    """One backward-Euler step of the first-order low-pass of time constant T [s] over h [s]; the value itself
+    at the first sample (previous None) or without a filter."""
+    lag = T + h
+    return value if previous is None or lag == 0.0 else (T * previous + h * value) / lag
 
 
 class _Sample(NamedTuple):
@@ -44,6 +64,13 @@ class _Sample(NamedTuple):
     s: float            # the integral sliding variable at this sample [N]
     r_f: float          # the low-passed rate demand [N/s]
     saturated: bool     # |u_c + u_n| > u_max
+
+
+def held(p: ControllerParameters, sample: _Sample, g: float) -> bool:
+    """Conditional integration: z is not integrated while u is saturated, nor while |s| >= s_max and the
+    integral g = gamma(...) would drive s further out, so s does not wind up on a demand the plant cannot meet
+    (a limit the controller cannot see); a jump of sigma (a load that stiffens) moves s but leaves z alone."""
+    return sample.saturated or (p.s_max > 0.0 and abs(sample.s) >= p.s_max and sample.s * g > 0.0)
 
 
 class IntegralSlidingMode:
@@ -69,14 +96,9 @@ class IntegralSlidingMode:
         jump = self.h == 0.0 or abs(change) > p.F_d_rate_max * self.h
         s = 0.0 if self.z is None else sigma + self.z + (change if jump else 0.0)
         r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
-        lag = p.T_f + self.h
-        r_f = r if self.r_f is None or lag == 0.0 else (p.T_f * self.r_f + self.h * r) / lag   # backward Euler
-        velocity = p.lambda_v * velocity_term(p, v, a)
-        rate = p.V_i / p.beta * rate_scale(p) * r_f
-        k = p.k_sp * xi(p, p_i, p_o, extending=velocity + rate >= 0.0)
-        u_c, u_n = velocity / k, rate / k
-        u = min(max(u_c + u_n, -p.u_max), p.u_max)
-        return _Sample(Command(u, u_c, u_n, sigma, k / p.k_sp), s, r_f, abs(u_c + u_n) > p.u_max)
+        r_f = low_pass(p.T_f, self.r_f, self.h, r)
+        c = valve_command(p, r_f, v, p_i, p_o, a)
+        return _Sample(c._replace(sigma=sigma), s, r_f, abs(c.u_c + c.u_n) > p.u_max)
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
         """u from the measured F [N], the reference F_d [N], v [m/s], p_i, p_o [Pa] and the acceleration estimate
@@ -89,9 +111,5 @@ class IntegralSlidingMode:
         p, sigma = self.p, F - F_d
         sample = self._evaluate(F, F_d, v, p_i, p_o, a)
         g = gamma(p, sigma)
-        # conditional integration: z is not integrated while u is saturated, nor while |s| >= s_max and the
-        # integral would drive s further out, so s does not wind up on a demand the plant cannot meet (a limit
-        # the controller cannot see); a jump of sigma (a load that stiffens) moves s but leaves z alone
-        held = sample.saturated or (p.s_max > 0.0 and abs(sample.s) >= p.s_max and sample.s * g > 0.0)
-        self.z = sample.s - sigma + (0.0 if held else h * g)
+        self.z = sample.s - sigma + (0.0 if held(p, sample, g) else h * g)
         self.r_f, self.F_d, self.h = sample.r_f, F_d, h

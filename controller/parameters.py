@@ -9,7 +9,8 @@ from ..hvsc_spec import PSI, check_fields, param as _p
 
 CONSTANT, CONSTANT_PLUS_PROPORTIONAL, POWER = 1, 2, 3
 RATE_FORM, PRINTED_FORM = 1, 2
-EQ22, INTEGRAL = 1, 2     # control structures: the paper's eq (22); the integral sliding mode (controller.integral)
+EQ22, INTEGRAL, ADAPTIVE = 1, 2, 3   # control structures: the paper's eq (22); the integral sliding mode
+# (controller.integral); the same around a reference model with an estimate of k_e (controller.adaptive)
 
 
 @dataclass
@@ -52,15 +53,18 @@ class ControllerParameters:
     # --- the second control structure, beyond the paper (controller/integral.py); eq (22) ignores these
     structure: int = _p(EQ22, "1", "control structure: 1 the paper's eq (22); 2 beyond the paper, an integral "
                         "sliding mode s = sigma + z on a stiffness-scaled, low-passed rate demand that keeps a "
-                        "fraction lambda_v of eq (22)'s velocity term (README, docs/REPRODUCTION.md)", min=1, max=2)
+                        "fraction lambda_v of eq (22)'s velocity term; 3 beyond the paper, structure 2 around a reference model of "
+                        "the step with the rate scale g set by an on-line estimate of the load stiffness k_e "
+                        "(README, docs/REPRODUCTION.md)", min=1, max=3)
     K_s: float = _p(15.0, "1/s", "structure 2: gain on the integral sliding variable s, rate demand "
                     "-gamma(sigma) - K_s s", min=0.0)
     lambda_v: float = _p(0.2, "1", "structure 2: the fraction lambda of eq (22)'s velocity term kept "
                          "(0: none, 1: all of it)", min=0.0, max=1.0)
     T_f: float = _p(0.008, "s", "structure 2: time constant of the first-order low-pass on the rate demand "
                     "(0: none)", min=0.0)
-    k_e: float = _p(75e3, "N/m", "structure 2: the controller's nominal environment stiffness (Table 1), "
-                    "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e", min=0.0, positive=True)
+    k_e: float = _p(75e3, "N/m", "structures 2 and 3: the controller's nominal environment stiffness (Table 1), "
+                    "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e (structure 3: the estimate's "
+                    "start and fallback)", min=0.0, positive=True)
     F_d_rate_max: float = _p(2e4, "N/s", "structure 2: a change of F_d between samples faster than this is a jump, "
                              "taken by z (no feed-forward); a slower one is fed forward as the rate F_d' and left to "
                              "s (0: every change is a jump, no integral action on a ramp)", min=0.0)
@@ -68,6 +72,34 @@ class ControllerParameters:
                       "drive s further out (0: no such limit), so a limit the controller cannot see (a spool "
                       "travel stop) does not wind s up. 250 N: a plant gain down to x0.4 needs about 210 N",
                       min=0.0)
+    # --- the third control structure, beyond the paper (controller/adaptive.py, controller/stiffness.py);
+    # structures 1 and 2 ignore these. The gains K_sigma, phi, K_s, lambda_v, T_f, s_max act on e = F - F_r.
+    T_ref: float = _p(0.45, "s", "structure 3: the reference model's step response first reaches the step's final "
+                      "value T_ref after the step", min=0.0, positive=True)
+    zeta_ref: float = _p(0.7, "1", "structure 3: damping ratio of the second-order reference model "
+                         "(0.7: 4.6 % overshoot)", min=0.05, max=0.95)
+    T_ff: float = _p(0.08, "s", "structure 3: the reference model's rate is fed forward T_ff ahead, "
+                     "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; 0.08 s "
+                     "centres the valve lags 0-100 ms)", min=0.0)
+    T_back: float = _p(0.07, "s", "structure 3: after a load change the reference model restarts from the "
+                       "measured force and returns to F_d critically damped with this time constant",
+                       min=0.0, positive=True)
+    x_input: bool = _p(False, None, "structure 3: true, the stiffness estimate uses the position input x (a "
+                       "position sensor connected); false (the default), the integral of the measured velocity v")
+    restart: bool = _p(True, None, "structure 3: true, when the estimator finds that the load changed, the "
+                       "reference model restarts from the measured force and s from 0")
+    T_k: float = _p(0.02, "s", "structure 3: time constant of the low-pass on F, x and v before the stiffness fit "
+                    "(0: none)", min=0.0)
+    T_e: float = _p(0.3, "s", "structure 3: memory of the stiffness fit, spent only while the piston moves",
+                    min=0.0, positive=True)
+    v_min: float = _p(1e-3, "m/s", "structure 3: the fit takes a sample only while the low-passed |v| exceeds "
+                      "v_min (at rest F and x say nothing of k_e)", min=0.0)
+    x_min: float = _p(5e-4, "m", "structure 3: no estimate before the fit's weighted standard deviation of x "
+                      "exceeds x_min (until then the last estimate, at first k_e, stands)", min=0.0, positive=True)
+    e_reset: float = _p(100.0, "N", "structure 3: a residual of the fit above e_reset is a load change: the fit's "
+                        "memory is dropped and starts again", min=0.0, positive=True)
+    k_e_min: float = _p(5e3, "N/m", "structure 3: lower bound of the stiffness estimate", min=0.0, positive=True)
+    k_e_max: float = _p(2e6, "N/m", "structure 3: upper bound of the stiffness estimate", min=0.0, positive=True)
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter that is not finite, out of range or inconsistent."""
@@ -78,7 +110,12 @@ class ControllerParameters:
             raise ValueError(f"gain_form must be 1 or 2 (got {self.gain_form!r})")
         if self.p_e >= self.p_s:
             raise ValueError(f"p_e must be below p_s (got p_e={self.p_e!r}, p_s={self.p_s!r})")
-        if self.structure not in (EQ22, INTEGRAL):
-            raise ValueError(f"structure must be 1 or 2 (got {self.structure!r})")
-        if self.structure == INTEGRAL and self.gain_form != RATE_FORM:
-            raise ValueError("structure 2 works in rate form: gain_form must be 1 with structure 2")
+        if self.structure not in (EQ22, INTEGRAL, ADAPTIVE):
+            raise ValueError(f"structure must be 1, 2 or 3 (got {self.structure!r})")
+        if self.structure != EQ22 and self.gain_form != RATE_FORM:
+            raise ValueError(f"structure {self.structure} works in rate form: gain_form must be 1 with "
+                             f"structure {self.structure}")
+        if self.k_e_min > self.k_e_max:
+            raise ValueError(f"k_e_min must not exceed k_e_max (got {self.k_e_min!r} > {self.k_e_max!r})")
+        if self.structure == ADAPTIVE and not self.k_e_min <= self.k_e <= self.k_e_max:
+            raise ValueError(f"k_e must lie within [k_e_min, k_e_max] with structure 3 (got {self.k_e!r})")

@@ -11,23 +11,31 @@ INPUTS = (("F", "N", "measured hydraulic force"),
           ("v", "m/s", "measured piston velocity"),
           ("p_i", "Pa", "measured inlet chamber pressure"),
           ("p_o", "Pa", "measured outlet chamber pressure"))
+# optional: structure 3 with x_input reads it; nothing else does, so it may be left unconnected
+POSITION = ("x", "m", "measured piston position (optional: structure 3's stiffness estimate with x_input)")
 OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22) (structure 2: the same sum)"),
            ("u_c", "1", "velocity part of the command, (A_i^2 + A_o^2) v / (k_sp xi) (structure 2: lambda_v "
                         "times it)"),
            ("u_n", "1", "reaching-law part of the command, R / (k_sp xi) (structure 2: the scaled, low-passed "
                         "rate demand, (V_i/beta) g r_f / (k_sp xi))"),
-           ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (both structures)"))
+           ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (every structure)"))
+# what structure 3 believes (ForceController.observed); the nominal k_e, F and x with structures 1 and 2
+OBSERVED = (("k_e_hat", "N/m", "structure 3: the estimate of the load stiffness k_e that scales the rate demand "
+                               "(the nominal k_e until the piston has moved enough)"),
+            ("F_r", "N", "structure 3: the reference model's force, which F follows"),
+            ("x_hat", "m", "structure 3: the position the stiffness estimate uses (x, or the integral of v)"))
 
 
 class VSCForceController(Declared):
     description = ("Variable-structure (sliding-mode) force controller, eq (22), three reaching laws; structure 2: "
-                   "an integral sliding mode for a valve with a lag")
+                   "an integral sliding mode for a valve with a lag; structure 3: the same around a reference model, "
+                   "with an on-line estimate of the load stiffness")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.003)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.params = ControllerParameters()
-        self.F = self.F_d = self.v = 0.0
+        self.F = self.F_d = self.v = self.x = 0.0
         self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
         self._command = None
         self.law = ForceController(self.params)   # the control law and its memory
@@ -38,6 +46,13 @@ class VSCForceController(Declared):
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
                          getter=lambda name=name: getattr(self.command, name))
         self.declare_parameters(self.params, self._invalidate)
+        # structure 3's variables after all others, so the earlier ones keep their value references
+        name, unit, text = POSITION
+        self.declare(name, float, C.input, text, unit=unit, start=0.0,
+                     setter=lambda value: self._set_input("x", value))
+        for i, (name, unit, text) in enumerate(OBSERVED):
+            self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
+                         getter=lambda i=i: self.law.observed(self.F, self.F_d, self.x)[i])
 
     def _invalidate(self, name=None):
         self._command = None
@@ -62,7 +77,7 @@ class VSCForceController(Declared):
         self._command = None
 
     def do_step(self, current_time, step_size):
-        # the law's memory takes in the sample at current_time; the next command depends on it (T_lead, structure 2)
-        self.law.advance(step_size, self.F, self.F_d, self.v, self.p_i, self.p_o)
+        # the law's memory takes in the sample at current_time; the next command depends on it (T_lead, structures 2, 3)
+        self.law.advance(step_size, self.F, self.F_d, self.v, self.p_i, self.p_o, self.x)
         self._command = None
         return True

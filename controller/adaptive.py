@@ -82,11 +82,12 @@ class AdaptiveSlidingMode:
 
     def reference_of(self, F: float, F_d: float):
         """(F_r [N], the rate fed forward F_r' + T_ff F_r'' [N/s]) at this sample: of the model's state, or of the
-        measured F at rest at the first sample."""
+        measured F at rest at the first sample. No lead on the way back after a restart: the model starts there
+        at the measured force, with an acceleration the lead would turn into a kick."""
         m = self.reference
         if m.F_r is None:
             return F, self.p.T_ff * reference_frequency(self.p) ** 2 * (F_d - F)
-        return m.F_r, m.rate + self.p.T_ff * m.acceleration(F_d)
+        return m.F_r, m.rate + (0.0 if m.back else self.p.T_ff * m.acceleration(F_d))
 
     def _evaluate(self, F, F_d, v, p_i, p_o, a):
         p = self.p

@@ -81,7 +81,7 @@ class ControllerParameters:
     T_ff: float = _p(0.08, "s", "structure 3: the reference model's rate is fed forward T_ff ahead, "
                      "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; 0.08 s "
                      "centres the valve lags 0-100 ms)", min=0.0)
-    T_back: float = _p(0.07, "s", "structure 3: after a load change the reference model restarts from the "
+    T_back: float = _p(0.05, "s", "structure 3: after a load change the reference model restarts from the "
                        "measured force and returns to F_d critically damped with this time constant",
                        min=0.0, positive=True)
     x_input: bool = _p(False, None, "structure 3: true, the stiffness estimate uses the position input x (a "

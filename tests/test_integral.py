@@ -185,7 +185,7 @@ def test_default_structure_ignores_the_new_parameters(fmu_dir):
 
 
 @pytest.mark.parametrize("kwargs,name", [
-    ({"structure": 3}, "structure"), ({"structure": 0}, "structure"), ({"lambda_v": 1.5}, "lambda_v"),
+    ({"structure": 4}, "structure"), ({"structure": 0}, "structure"), ({"lambda_v": 1.5}, "lambda_v"),
     ({"lambda_v": -0.1}, "lambda_v"), ({"T_f": -1e-3}, "T_f"), ({"k_e": 0.0}, "k_e"), ({"K_s": -1.0}, "K_s"),
     ({"K_s": math.inf}, "K_s"), ({"s_max": -1.0}, "s_max"), ({"F_d_rate_max": -1.0}, "F_d_rate_max"),
     ({"structure": 2, "gain_form": 2}, "gain_form"),
@@ -197,7 +197,7 @@ def test_invalid_parameters(kwargs, name):
 
 def test_a_bad_parameter_through_the_fmu_is_a_one_line_error(fmu_dir):
     with pytest.raises(api.CosimError, match="structure"):
-        api.run("rig-targets", set={"controller.structure": 3}, stop_time=0.1, build_dir=fmu_dir)
+        api.run("rig-targets", set={"controller.structure": 4}, stop_time=0.1, build_dir=fmu_dir)
     with pytest.raises(api.CosimError, match="gain_form"):
         api.run("rig-targets", set={"controller.gain_form": 2}, stop_time=0.1, build_dir=fmu_dir)
 

@@ -71,6 +71,28 @@ def responses(runs, path, title=""):
     return _save(fig, path, plt)
 
 
+def estimate(runs, path, at, title=""):
+    """F (with F_d) and structure 3's stiffness estimate k_e_hat against time from a second before `at` [s];
+    runs: [(label, Results)]."""
+    plt = _pyplot()
+    fig, (ax_f, ax_k) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6.0))
+    for i, (label, res) in enumerate(runs):
+        t = res.time
+        shown = t >= at - 1.0
+        ax_f.plot(t[shown], res["plant.F"][shown], STYLES[i % len(STYLES)], label=label, lw=1.2)
+        ax_k.semilogy(t[shown], res["controller.k_e_hat"][shown], STYLES[i % len(STYLES)], label=label, lw=1.2)
+    ax_f.plot(t[shown], res["controller.F_d"][shown], "k:", lw=0.8, label="F_d")
+    ax_f.set_ylabel("force F [N]")
+    ax_k.set_ylabel("estimate k_e_hat [N/m]")
+    ax_k.set_xlabel("time t [s]")
+    ax_f.legend(fontsize=8)
+    for ax in (ax_f, ax_k):
+        ax.grid(alpha=0.3)
+    ax_f.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, plt)
+
+
 def panels(groups, path, title="", columns=3):
     """F (with F_d) against time in a grid of panels, one per group: groups [(panel title, [(label, Results)])]."""
     plt = _pyplot()

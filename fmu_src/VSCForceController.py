@@ -12,7 +12,8 @@ INPUTS = (("F", "N", "measured hydraulic force"),
           ("p_i", "Pa", "measured inlet chamber pressure"),
           ("p_o", "Pa", "measured outlet chamber pressure"))
 # optional: structure 3 with x_input reads it; nothing else does, so it may be left unconnected
-POSITION = ("x", "m", "measured piston position (optional: structure 3's stiffness estimate with x_input)")
+POSITION = ("x", "m", "measured piston position, read only by structure 3 with x_input; its start value 0 when "
+            "unconnected is meant (the estimate then integrates v)")
 OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22) (structure 2: the same sum)"),
            ("u_c", "1", "velocity part of the command, (A_i^2 + A_o^2) v / (k_sp xi) (structure 2: lambda_v "
                         "times it)"),

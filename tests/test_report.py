@@ -59,3 +59,19 @@ def test_targets_and_the_best_run():
     assert report.violations({"status": "failed"}) == [("run", "failed")]
     assert min([wild, never, late, good], key=report.badness) is good
     assert min([wild, never, late], key=report.badness) is late
+
+
+def test_section_10_scores_each_goal_from_its_measurement():
+    """The goals' verdicts on made-up facts: each row met or not by its own bound, 'never' for no recovery."""
+    import math
+    from hydraulic_vsc.analysis import adaptive_report as ar
+    mc = {"robustness-rig-adaptive": (98, 100, 0.0, 1.0), "robustness-rig-adaptive-noise": (94, 100, 0.3, 0.9),
+          "robustness-rig-adaptive, jacobi": (95, 100, 0.0, 1.0),
+          "robustness-rig-adaptive-noise, jacobi": (96, 100, 0.3, 0.9),
+          "robustness-wide-adaptive": (90, 100, 0.0, 1.0), "robustness-wide-adaptive-noise": (89, 100, 0.3, 0.8)}
+    facts = {"adaptive_mc": mc, "adaptive_cases": [("design model", True)],
+             "adaptive_change": ([0.9, 1.0, 0.5, None], [1.5, math.inf])}
+    met = [ok for _, _, ok in ar.goal_rows(facts)]
+    assert met == [True, False, True, False, True, False, False, True]
+    rows = ar.goal_rows(facts)
+    assert "never" in rows[5][1] and "never" in rows[6][1]

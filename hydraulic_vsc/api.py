@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from . import build as builder
-from .files import StreamingCSV
+from .files import StreamingCSV, stop_of
 from .master import FMU, CoSimulation, CosimError, Results, RunFailed
 from .scenario import Scenario, load as load_scenario
 
@@ -124,7 +124,7 @@ def run(scenario=None, set=None, swap=None, step=None, stop_time=None, coupling=
             sink.discard()
         raise
     if sink is not None:
-        sink.close()
+        sink.close(note=results.stop_note())
     return results
 
 
@@ -201,22 +201,24 @@ def merge_names(*maps):
 
 def write_csv(results: Results, path):
     """Write results as CSV (time, then one column per INSTANCE.VARIABLE), atomically, in the format of a
-    streamed run (files.StreamingCSV): a run that stopped early ends with '# incomplete: REASON'."""
+    streamed run (files.StreamingCSV): a run that stopped early ends with '# incomplete: REASON', one that an
+    FMU ended with '# stopped by INSTANCE at t = T s'."""
     sink = StreamingCSV(path)
     sink.start(results.names())
     sink.write(results.time, np.column_stack(list(results.columns.values())))
-    sink.close(results.complete, results.error)
+    sink.close(results.complete, results.error, results.stop_note())
     return Path(path)
 
 
 def read_csv(path) -> Results:
-    """Results from a CSV written by write_csv (a run's result file)."""
+    """Results from a CSV written by write_csv (a run's result file), with the FMU that ended it (stopped)."""
     path = Path(path)
     if not path.is_file():   # a device or a FIFO would be read for ever
         raise CosimError(f"cannot read results {path}: not a file")
     try:
         with open(path, newline="") as f:
             header = next(csv.reader(f), None)
+            stopped = stop_of(line for line in f if line.startswith("#"))
         with warnings.catch_warnings():   # a file without rows gets this function's own error below
             warnings.simplefilter("ignore", UserWarning)
             data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
@@ -224,4 +226,4 @@ def read_csv(path) -> Results:
         raise CosimError(f"cannot read results {path}: {getattr(e, 'strerror', None) or e}") from None
     if not header or header[0] != "time" or data.shape[1] != len(header) or len(data) < 2:
         raise CosimError(f"{path} is not a result file of this tool (time, then INSTANCE.VARIABLE columns)")
-    return Results(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i})
+    return Results(data[:, 0], {name: data[:, i] for i, name in enumerate(header) if i}, stopped=stopped)

@@ -88,6 +88,8 @@ def summary(results, args, elapsed, values):
         lines.append(f"{name:<22}{y[0]:>14.6g}{y[-1]:>14.6g}{y.min():>14.6g}{y.max():>14.6g}")
     lines += [f"algebraic loop {loop}: solved at every exchange, in at most {passes} pass(es)"
               for loop, passes in results.loops]
+    if results.stopped:
+        lines.append(f"{results.stop_note()}: the FMU asked to end the simulation there; every row up to it is kept")
     if results.unrecorded:
         lines.append(f"outputs not recorded (not numbers): {', '.join(results.unrecorded)}")
     if results.rounded:
@@ -152,7 +154,8 @@ def cmd_sweep(args):
     print(f"table in {table}")
     if args.plot:
         print(f"wrote {sweep.plot(table, args.plot, title=args.scenario or BASELINE)}")
-    total, failed = sum(counts.values()), sum(counts.values()) - counts["ok"]
+    total = sum(counts.values())
+    failed = sum(n for status, n in counts.items() if not sweep.succeeded(status))
     if failed:
         raise RunFailed(f"{failed} of {total} runs failed (see {table})", None)
 

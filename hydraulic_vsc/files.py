@@ -2,6 +2,7 @@
 name is never half-written."""
 import csv
 import os
+import re
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -62,6 +63,18 @@ def atomic_open(path, mode="w", **kwargs):
         raise
 
 
+STOPPED = re.compile(r"# stopped by (.+) at t = (\S+) s$")
+
+
+def stop_of(lines):
+    """(instance, time) of a result file's '# stopped by INSTANCE at t = T s' line among `lines`, or None."""
+    for line in lines:
+        found = STOPPED.match(line.strip())
+        if found:
+            return found.group(1), float(found.group(2))
+    return None
+
+
 class StreamingCSV:
     """A result CSV written as the run goes (a sink for CoSimulation.run): rows are appended to the
     `.NAME.partial` file and flushed; close() renames it to its final name, ending with a line
@@ -94,12 +107,15 @@ class StreamingCSV:
             self.file.flush()
         self._guard(append)
 
-    def close(self, complete=True, reason=""):
-        """Give the file its final name (nothing happens if no row was ever written)."""
+    def close(self, complete=True, reason="", note=""):
+        """Give the file its final name (nothing happens if no row was ever written); `note`, e.g. the
+        Results' stop_note, ends it as a line '# NOTE' (read_note reads it back)."""
         if self.file is None:
             return
 
         def finish():
+            if note:
+                self.file.write(f"# {note}\n")
             if not complete:
                 self.file.write(f"# incomplete: {' '.join((reason or 'stopped early').split())}\n")
             self.file.close()

@@ -58,15 +58,23 @@ def test_order_follows_feedthrough_not_listing(small):
     assert sim.feedthrough_order() == ["gain", "int"]
 
 
-@pytest.mark.parametrize("mode,status,text", [(1, "discard", "cannot step to 0.06"), (2, "fatal", "boom at 0.06")])
-def test_failing_fmu_stops_with_its_message_and_keeps_rows(small, mode, status, text):
-    sim = CoSimulation({"f": small["failing"]}, parameters={"f.mode": mode})
+def test_failing_fmu_stops_with_its_message_and_keeps_rows(small):
+    sim = CoSimulation({"f": small["failing"]}, parameters={"f.mode": 2})
     with pytest.raises(RunFailed) as e:
         sim.run(0.01, 1.0)
     msg = str(e.value)
-    assert msg.startswith(f"f: doStep returned {status} at t = 0.05 s") and text in msg  # the step from 0.05
+    assert msg.startswith("f: doStep returned fatal at t = 0.05 s") and "boom at 0.06" in msg  # the step from 0.05
     res = e.value.results
     assert not res.complete and len(res.time) == 6 and np.allclose(res["f.t"], res.time)
+
+
+def test_a_pythonfmu_step_returning_false_asks_to_end_the_simulation(small):
+    """pythonfmu answers fmi2Discard with fmi2Terminated true (and fmi2LastSuccessfulTime its time, 0.05)
+    when do_step returns False: by FMI 2.0 a request to end the simulation, which ends the run normally, as
+    fmpy's simulate_fmu ends it; the FMU's own message stays in its log."""
+    res = CoSimulation({"f": small["failing"]}, parameters={"f.mode": 1}).run(0.01, 1.0)
+    assert res.complete and res.stopped == ("f", 0.05) and len(res.time) == 6 and np.allclose(res["f.t"], res.time)
+    assert ("ERROR", "cannot step to 0.06") in res.log["f"]
 
 
 @pytest.mark.parametrize("connections,pattern", [

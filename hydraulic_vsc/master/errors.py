@@ -11,3 +11,12 @@ class CosimError(Exception):
 
     def __init__(self, message=""):
         super().__init__(" ".join(str(message).split()))
+
+
+class Terminated(Exception):
+    """An FMU asked to end the simulation (FMI 2.0: fmi2Discard from doStep with fmi2Terminated true; FMI 3.0:
+    terminateSimulation from fmi3DoStep): not a failure, the run ends normally at `time` [s]."""
+
+    def __init__(self, instance, time):
+        super().__init__(f"{instance} asked to end the simulation at t = {time:.6g} s")
+        self.instance, self.time = instance, time

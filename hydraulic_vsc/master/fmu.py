@@ -4,11 +4,11 @@ from ctypes import byref
 from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
-from .errors import CosimError, did_you_mean
+from .errors import CosimError, Terminated, did_you_mean
 from .unzip import check_archive, unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
-ERROR = 3
+DISCARD, ERROR = 2, 3
 
 
 _INSTANCES = {}   # instance name -> FMU, for the logger
@@ -236,8 +236,17 @@ class FMU:
         """A function (t, h) doing one doStep from t over h."""
         component = self._slave.component
         if not self.fmi3:
+            from fmpy.fmi1 import FMICallException
             do_step = self._slave.fmi2DoStep
-            return self._guarded(lambda t, h: do_step(component, t, h, 1), "doStep")
+
+            def step2(t, h):
+                try:
+                    do_step(component, t, h, 1)
+                except FMICallException as e:
+                    if e.status == DISCARD:
+                        self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
+                    raise
+            return self._guarded(step2, "doStep")
         from ctypes import c_bool, c_double
         do_step = self._slave.fmi3DoStep
         event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
@@ -245,10 +254,34 @@ class FMU:
 
         def step(t, h):
             do_step(component, t, h, True, *flags)
-            if terminate.value:
-                raise CosimError(f"{self.instance}: asked to terminate the simulation at t = {t + h:.6g} s"
-                                 f"{self._last_log()}")
+            if terminate.value or early.value:
+                self._returned3(t, h, terminate.value, early.value, last.value)
         return self._guarded(step, "doStep")
+
+    def _terminated2(self, t, h):
+        """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,
+        4.2.3: fmi2GetBooleanStatus(fmi2Terminated)), at its fmi2LastSuccessfulTime (t + h if it gives none)."""
+        from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+        try:
+            if not self._slave.getBooleanStatus(fmi2Terminated):
+                return
+        except FMICallException:   # an FMU that cannot say: an ordinary discard
+            return
+        try:
+            when = self._slave.getRealStatus(fmi2LastSuccessfulTime)
+        except FMICallException:
+            when = t + h
+        raise Terminated(self.instance, min(max(when, t), t + h))
+
+    def _returned3(self, t, h, terminate, early, last):
+        """fmi3DoStep(t, h) returned terminateSimulation or earlyReturn: the run ends at t + h, as fmpy and
+        fmusim end it; an early return, which the master does not allow at instantiation (earlyReturnAllowed
+        false: its grid is fixed), is an error (FMI 3.0, fmi3DoStep), as it is in both."""
+        if early:
+            raise CosimError(f"{self.instance}: doStep returned early at t = {last:.6g} s (step from t = {t:.6g} s), "
+                             f"which this master does not allow (earlyReturnAllowed false){self._last_log()}")
+        raise Terminated(self.instance, t + h)
 
     def _guarded(self, function, name, time=None):
         """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.

@@ -14,7 +14,7 @@ import tempfile
 from multiprocessing import Pipe
 from pathlib import Path
 
-from .errors import CosimError
+from .errors import CosimError, Terminated
 from .fmu import FMU
 from .unzip import session_folder
 
@@ -74,8 +74,10 @@ class IsolatedFMU(FMU):
 
         def step(t, h):
             self._now = t
-            self._ask("doStep", "use", handle, t, h)
+            ended = self._ask("doStep", "use", handle, t, h)
             self._now = t + h
+            if ended is not None:   # the FMU asked to end the simulation (master.worker)
+                raise Terminated(self.instance, ended)
         return step
 
     def _ask(self, label, what, *args, **kwargs):

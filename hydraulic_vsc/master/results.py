@@ -51,6 +51,11 @@ class Results(Mapping):
     loops: list = field(default_factory=list)  # gauss-seidel: [(loop description, most passes at one exchange)]
     unrecorded: list = field(default_factory=list)   # "instance.variable" of String outputs (not numbers)
     rounded: list = field(default_factory=list)   # Int64/UInt64 columns with a value beyond 2**53 (float64)
+    stopped: tuple = None   # (instance, time [s]) of the FMU that asked to end the simulation, if one did
+
+    def stop_note(self):
+        """'stopped by INSTANCE at t = T s', the run having ended where an FMU asked it to; "" otherwise."""
+        return f"stopped by {self.stopped[0]} at t = {self.stopped[1]:.9g} s" if self.stopped else ""
 
     def __getitem__(self, name):
         return self.time if name == "time" else self.columns[name]

@@ -10,7 +10,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from .errors import CosimError
+from .errors import CosimError, Terminated
 from .results import _STOP, Interrupted, Results, RunFailed
 from .typed import NUMERIC, family
 
@@ -83,6 +83,7 @@ class _Exchanges:
         self.rows = np.empty((n + 1, len(self.columns)))
         self.times = t0 + h * np.arange(n + 1)
         self.recorded = self.sent = 0   # rows recorded, and given to the sink
+        self.stopped = None   # (instance, time) of an FMU that asked to end the simulation
 
     def flush(self):
         """Give the sink the rows not yet given to it."""
@@ -100,7 +101,8 @@ class _Exchanges:
                                    if f"{inst}.{x}" not in self.index],
                        # rows are float64: a 64-bit whole number beyond 2**53 keeps its first 53 bits only
                        rounded=[c for c, v in columns.items() if system.variable(c).type in ("Int64", "UInt64")
-                                and len(v) and np.abs(v).max() > 2.0**53])
+                                and len(v) and np.abs(v).max() > 2.0**53],
+                       stopped=self.stopped)
 
     def read(self, p, t):
         values = self.values
@@ -175,6 +177,27 @@ class _Exchanges:
             if p.read:
                 self.read(p, t)
 
+    def last_row(self, plan, stop, k, t, h):
+        """An FMU asked to end the simulation in the step from t (stop, a Terminated): the FMUs after it step
+        too, every output is read, and the row is recorded at the time the FMU ended at (t + h, or where
+        an FMI 2.0 FMU's fmi2LastSuccessfulTime puts it), with the inputs as they were over the step: an
+        FMU that has ended takes no more inputs. Results.stopped names it."""
+        for p in plan[self.order.index(stop.instance) + 1:]:
+            try:
+                p.step(t, h)
+            except Terminated as also:   # the earliest request ends the run
+                stop = also if also.time < stop.time else stop
+        self.stopped = (stop.instance, stop.time)
+        if stop.time <= t + 1e-9 * h:   # no time passed: row k is the last
+            return
+        for p in plan:
+            if p.read:
+                self.read(p, stop.time)
+        self.rows[k + 1] = self.values
+        self.times[k + 1] = stop.time
+        self.recorded = k + 2
+        self.flush()
+
     def schedule(self, plan, stages):
         """(the visits of an exchange: ports and _Loops, the ports to read after doStep)."""
         by_instance = dict(zip(self.order, plan))
@@ -233,8 +256,12 @@ class _Exchanges:
                 self.flush()
             if k == n:
                 break
-            for p in plan:
-                p.step(t, h)
+            try:
+                for p in plan:
+                    p.step(t, h)
+            except Terminated as stop:
+                self.last_row(plan, stop, k, t, h)
+                break
             for p in reading:
                 read(p, t + h)
         out = self.results(True, "")

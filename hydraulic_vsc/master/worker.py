@@ -4,7 +4,7 @@ import signal
 import sys
 from multiprocessing.connection import Connection
 
-from .errors import CosimError
+from .errors import CosimError, Terminated
 from .fmu import FMU
 
 # What the master asks of a worker after "start"; "use" calls one of the accessors the worker made (reader,
@@ -51,6 +51,8 @@ def serve(conn):
                 reply = (True, accessors[args[0]](*args[1:]))
             else:
                 reply = (True, getattr(fmu, what)(*args, **kwargs))
+        except Terminated as e:   # not a failure: the stepper's answer is the time the FMU ended at
+            reply = (True, e.time)
         except CosimError as e:
             reply = (False, str(e))
         except Exception as e:   # a bug on this side of the pipe: report it, the master frees the worker

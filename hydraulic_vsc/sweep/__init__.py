@@ -21,7 +21,8 @@ from .. import api
 from ..master import CosimError, Interrupted, RunFailed
 from . import execution
 from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
-from .table import NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table   # noqa: F401
+from .table import (NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
+                    run_status, succeeded)
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
@@ -70,7 +71,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
 
     def each(row):
         ended[0] += 1
-        if keep_rows or row["status"] != "ok":
+        if keep_rows or not succeeded(row["status"]):
             rows.append(row)
         if progress:
             progress(ended[0], total, row)
@@ -111,7 +112,7 @@ def plot(table, path, title=""):
     if not rows or not {"status", "file"} <= set(rows[0]):
         raise CosimError(f"{table} is not a sweep table of this tool (columns run, ..., status, ..., file)")
     axes = axes_of(rows)
-    runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if r["status"] == "ok"]
+    runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if succeeded(r["status"])]
     if not runs:
         raise CosimError(f"{table}: no successful run to draw")
     return plots.responses(runs, path, title)

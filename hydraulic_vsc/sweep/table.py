@@ -18,6 +18,17 @@ RUNS = "runs"
 NOT_RUN = "not run"   # the status of a run that was interrupted: --resume runs it again
 
 
+def run_status(results):
+    """A finished run's status in the table: "ok", or "ok (stopped by INSTANCE at t = T s)" when an FMU
+    asked to end the simulation (a normal end: FMI 2.0's fmi2Terminated, FMI 3.0's terminateSimulation)."""
+    return f"ok ({results.stop_note()})" if results is not None and results.stopped else "ok"
+
+
+def succeeded(status):
+    """Whether a table's status is that of a run that finished (run_status)."""
+    return status == "ok" or str(status).startswith("ok (")
+
+
 def fields(axes):
     return ["run", *axes, "status", *metrics.NAMES, "error", "file"]
 
@@ -117,7 +128,7 @@ def done_before(out_dir, points):
             continue
         i, point = int(i), points[int(i)]
         same = all(_same_setting(row.get(k), v) for k, v in point.items())
-        if same and row.get("status") == "ok" and row.get("file") and (Path(out_dir) / row["file"]).is_file():
+        if same and succeeded(row.get("status")) and row.get("file") and (Path(out_dir) / row["file"]).is_file():
             kept[i] = {**row, "run": i, **point}
     return kept
 

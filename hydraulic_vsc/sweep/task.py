@@ -11,7 +11,7 @@ from ..analysis import metrics
 from ..master import CosimError, Interrupted, Results, RunFailed
 from ..master.unzip import digest
 from .points import split_point
-from .table import NOT_RUN
+from .table import NOT_RUN, run_status, succeeded
 
 _SYSTEM = {}   # this worker's system, by what defines it: its FMUs opened once, for all the sweep's runs
 
@@ -55,13 +55,16 @@ def run_point(task):
     except BaseException:   # a surprise (a bug, an OSError): no system is kept after it
         _SYSTEM.clear()
         raise
-    if row["status"] != "ok":
+    else:
+        row["status"] = run_status(results)
+    if not succeeded(row["status"]):
         _SYSTEM.clear()   # a failed FMU starts the next run afresh
-    if row["status"] == "ok" and metrics.applies(results):   # a system of other FMUs has no metrics
+    if succeeded(row["status"]) and metrics.applies(results):   # a system of other FMUs has no metrics
         try:
             row.update(metrics.of_results(results, window))
         except CosimError as e:
             row["status"], row["error"] = "no metrics", str(e)
     if results is None or not len(results.time):
         return row, None
-    return row, Results(results.time, results.columns, results.complete, results.error)   # what is written
+    return row, Results(results.time, results.columns, results.complete, results.error,   # what is written
+                        stopped=results.stopped)

@@ -1,7 +1,8 @@
 /* The parts of the FMI 2.0 co-simulation API that the hand-written FMUs (HydraulicPlantC.c, the tests'
  * Faulty.c) do not support: Boolean and String access, FMU state, derivatives, asynchronous steps and status
  * queries. Included at the end of each FMU's source; one that has Boolean and String variables defines
- * HVSC_BOOLEAN_AND_STRING first and brings its own. */
+ * HVSC_BOOLEAN_AND_STRING first and brings its own; one that answers fmi2GetRealStatus and fmi2GetBooleanStatus
+ * (a model that asks to terminate) defines HVSC_STATUS_QUERIES. */
 #ifndef HVSC_BOOLEAN_AND_STRING
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
@@ -23,7 +24,9 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2Integer order[], fmi2Real v[]) { return fmi2Error; }
 fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) { return fmi2Discard; }
+#ifndef HVSC_STATUS_QUERIES
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) { return fmi2Discard; }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { return fmi2Discard; }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) { return fmi2Discard; }
+#endif
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { return fmi2Discard; }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) { return fmi2Discard; }

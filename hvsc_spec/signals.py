@@ -12,6 +12,7 @@ A signal is given as data, e.g. {"type": "step", "time": 5, "initial": 0, "final
 """
 import csv
 import math
+import re
 from bisect import bisect_right
 from pathlib import Path
 
@@ -48,7 +49,8 @@ def make_signal(spec, name, folder=Path(".")):
         else:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"signal {name}: '{key}' must be a finite number (got {value!r})")
-            value = float(value)
+            # a whole value stays an int: an Integer input (FMI 3.0's 64-bit ones too) gets it exactly
+            value = value if isinstance(value, int) and key in ("value", "initial", "final") else float(value)
         a[key] = value
     if kind == "constant":
         return lambda t: a["value"]
@@ -68,8 +70,34 @@ def make_signal(spec, name, folder=Path(".")):
 def read_table(path):
     """(column names, times, [values of each column]) of a CSV table whose first column is time: a header
     row, then numbers; '#' lines are comments. Times may repeat (a jump: the value just before it, then the
-    value from then on, as the FMI cross-check's _in.csv files write it) but never decrease. ValueError
-    saying what is wrong."""
+    value from then on, as the FMI cross-check's _in.csv files write it) but never decrease. A column of
+    whole numbers written as such is a list of Python ints (exact, e.g. 64-bit integers beyond 2**53), any
+    other a float64 array (numbers). ValueError saying what is wrong."""
+    header, times, cells = read_cells(path)
+    try:
+        return header, times, [numbers(column) for column in cells]
+    except ValueError as e:
+        raise ValueError(f"cannot read table {path}: {e}") from None
+
+
+WHOLE = re.compile(r"[+-]?[0-9]+$")
+
+
+def numbers(cells):
+    """The cells of a column (text) as numbers: Python ints where every cell is a whole number written as one,
+    else a float64 array; ValueError for a cell that is no finite number."""
+    texts = [c.strip() for c in cells]
+    if all(WHOLE.match(t) for t in texts):
+        return [int(t) for t in texts]
+    values = np.array([float(t) for t in texts])
+    if not np.all(np.isfinite(values)):
+        raise ValueError("its values must be finite numbers")
+    return values
+
+
+def read_cells(path):
+    """(column names, times, [the text of each cell, a list a column]) of a table as read_table reads it,
+    the cells other than time left as text (an FMI 3.0 array's cells hold several numbers: "1 2")."""
     path = Path(path)
     if not path.is_file():   # a device or a FIFO would be read for ever
         raise ValueError(f"cannot read table {path}: not a file")
@@ -90,19 +118,20 @@ def read_table(path):
             raise ValueError(f"table {path}: row {number} after the header has {len(row)} values, the header "
                              f"{len(header)} names")
     try:
-        data = np.array([[float(x) for x in row] for row in rows[1:]], ndmin=2)
+        times = np.array([float(row[0]) for row in rows[1:]])
     except ValueError as e:
         raise ValueError(f"cannot read table {path}: {e}") from None
-    times = data[:, 0]
-    if not np.all(np.isfinite(data)) or np.any(np.diff(times) < 0):
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
         raise ValueError(f"table {path} needs finite values and times that do not decrease")
-    return header, times, [data[:, i] for i in range(1, data.shape[1])]
+    return header, times, [[row[i] for row in rows[1:]] for i in range(1, len(header))]
 
 
 def sampler(times, values, linear):
     """A function t -> the table's value: linear between rows, or held from each row to the next; at a
     repeated time the later row holds from that time on; the first and last values hold outside."""
-    tl, vl, last = [float(t) for t in times], [float(v) for v in values], len(times) - 1
+    # held values keep their type: a whole number (int) reaches an Integer input exactly, whatever its size
+    tl, last = [float(t) for t in times], len(times) - 1
+    vl = [float(v) if linear or not isinstance(v, int) else v for v in values]
 
     def row(t):   # the last row at or before t (t_i <= t < t_(i+1)), a time k h a rounding short of t_i being t_i
         return bisect_right(tl, t + 1e-12 * (1.0 + abs(t))) - 1

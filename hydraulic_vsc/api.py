@@ -205,7 +205,9 @@ def write_csv(results: Results, path):
     FMU ended with '# stopped by INSTANCE at t = T s'."""
     sink = StreamingCSV(path)
     sink.start(results.names())
-    sink.write(results.time, np.column_stack(list(results.columns.values())))
+    # whole-number columns as Python ints: a 64-bit one keeps all its digits beside float columns
+    sink.write(results.time, np.column_stack([c.astype(object) if c.dtype.kind in "iu" else c
+                                              for c in results.columns.values()]))
     sink.close(results.complete, results.error, results.stop_note())
     return Path(path)
 

@@ -92,8 +92,6 @@ def summary(results, args, elapsed, values):
         lines.append(f"{results.stop_note()}: the FMU asked to end the simulation there; every row up to it is kept")
     if results.unrecorded:
         lines.append(f"outputs not recorded (not numbers): {', '.join(results.unrecorded)}")
-    if results.rounded:
-        lines.append(f"recorded rounded to float64 (beyond 2**53): {', '.join(results.rounded)}")
     if args.real_time:
         lines.append(f"real time: {results.overruns} exchange(s) more than one step late"
                      + (f", the worst {results.worst_late_s * 1e3:.2f} ms" if results.overruns else ""))

@@ -88,11 +88,11 @@ def test_bad_typed_input_is_one_line(c_fmus, kw, message):
         CoSimulation({"a": c_fmus["Typed"], "b": c_fmus["Typed"]}, **kw)
 
 
-def test_enumeration_by_name_and_a_table_naming_a_fixed_parameter(c_fmus, tmp_path):
+def test_enumeration_by_name_and_a_table_naming_an_output(c_fmus, tmp_path):
     sim = CoSimulation({"a": c_fmus["Typed"]}, parameters={"a.mode": "high"})
     assert sim.parameters == {"a.mode": 3}
-    (tmp_path / "bad.csv").write_text("time,label\n0,1\n")
-    with pytest.raises(CosimError, match="column label: a has no input or tunable parameter"):
+    (tmp_path / "bad.csv").write_text("time,count\n0,1\n")
+    with pytest.raises(CosimError, match="column count: a has no input or tunable parameter"):
         CoSimulation({"a": c_fmus["Typed"]}, inputs={"a": "bad.csv"}, folder=tmp_path)
     (tmp_path / "back.csv").write_text("time,r\n0,1\n0.5,1\n0.4,2\n")
     with pytest.raises(CosimError, match="times that do not decrease"):
@@ -178,31 +178,34 @@ def test_fmi3_types_against_fmpy(typed3, tmp_path):
     table.write_text("time,r,n,flag,inc\n0,0,1,0,1\n0.3,3,1,0,1\n0.3,1,2,1,2\n0.6,1,0,1,3\n1,2,0,0,3\n")
     ours = api.run(api.fmu_scenario(tmp_path / "Typed3.fmu", table), step=0.1, stop_time=1.0,
                    set={"Typed3.label": "three"})
-    theirs = fmpy_run(tmp_path / "Typed3.fmu", table, 1.0, 0.1, ["r_sum", "count", "on"])
+    theirs = fmpy_run(tmp_path / "Typed3.fmu", table, 1.0, 0.1, ["r_sum", "count", "on", "pair"])
     for name in ("r_sum", "count", "on"):
         assert_close(ours[f"Typed3.{name}"], theirs[name].astype(float), name)
+    for k in (1, 2):   # an array: one column per element
+        assert_close(ours[f"Typed3.pair[{k}]"], theirs["pair"][:, k - 1], f"pair[{k}]")
     assert list(ours["Typed3.count"][:8]) == [0, 1, 2, 3, 7, 11, 15, 15]
-    assert ours.unrecorded == ["Typed3.pair"]   # an array: not recorded, not connected
-    with pytest.raises(CosimError, match="Array variables are not connected"):
+    assert ours.unrecorded == []
+    with pytest.raises(CosimError, match="cannot connect a.pair to b.r: arrays connect to arrays of the same shape"):
         CoSimulation({"a": tmp_path / "Typed3.fmu", "b": tmp_path / "Typed3.fmu"}, [("a.pair", "b.r")])
 
 
-def test_64_bit_values_beyond_2_53_are_named_as_rounded(typed3):
-    """The results are float64: Int64 count = k (2**53 + 1) keeps 53 bits; Results.rounded names the column."""
+def test_64_bit_values_beyond_2_53_are_recorded_exactly(typed3):
+    """Int64 count = k (2**53 + 1), beyond what float64 holds: the results keep every bit (np.int64)."""
     step = {"a.n": {"type": "constant", "value": 1}}
     res = CoSimulation({"a": typed3}, signals=step, parameters={"a.inc": 2**53 + 1}).run(0.1, 0.3)
-    assert res["a.count"][1] == float(2**53) and res.rounded == ["a.count"]
-    assert CoSimulation({"a": typed3}, signals=step, parameters={"a.inc": 2**40}).run(0.1, 0.3).rounded == []
+    assert res["a.count"].dtype == np.int64 and list(res["a.count"]) == [0, 2**53 + 1, 2 * (2**53 + 1), 3 * (2**53 + 1)]
 
 
-def test_the_run_summary_names_the_rounded_columns(typed3, tmp_path):
+def test_the_result_file_has_every_digit_of_a_64_bit_column(typed3, tmp_path):
     shutil.copy(typed3, tmp_path)
     (tmp_path / "in.csv").write_text("time,n\n0,1\n1,1\n")
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "run", "--fmu", "Typed3.fmu", "--input", "in.csv",
                            "--set", f"Typed3.inc={2**53 + 1}", "--step", "0.1", "--stop-time", "0.3"],
                           cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert "recorded rounded to float64 (beyond 2**53): Typed3.count" in done.stdout
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    count = rows[0].split(",").index("Typed3.count")
+    assert [row.split(",")[count] for row in rows[1:]] == [str(k * (2**53 + 1)) for k in range(4)]
 
 
 @pytest.mark.parametrize("isolate", [False, True])

@@ -138,8 +138,9 @@ class CoSimulation:
     def _connect(self, connections, driven):
         """self.connections [(source, dest)] and self.scaling {dest: (factor, offset)}, checked."""
         self.connections, self.scaling = [], {}
-        for connection in connections:
-            source, dest, scaling = parse_connection(connection)
+        pairs = [(a, b, scaling) for c in connections for source, dest, scaling in [parse_connection(c)]
+                 for a, b in self._elementwise(source, dest)]
+        for source, dest, scaling in pairs:
             src, dst = self._var(source, ("output",)), self._var(dest, ("input",))
             if src.type != dst.type:
                 raise CosimError(f"cannot connect {source} ({src.type}) to {dest} ({dst.type})")
@@ -160,6 +161,20 @@ class CoSimulation:
             self.connections.append((source, dest))
             if scaling is not None:
                 self.scaling[dest] = scaling
+
+    def _elementwise(self, source, dest):
+        """[(source, dest)]: two FMI 3.0 arrays of one shape connected element by element, else as given."""
+        src, dst = self._var(source, ("output",)), self._var(dest, ("input",))
+        if family(src) != "Array" and family(dst) != "Array":
+            return [(source, dest)]
+        if family(src) != family(dst) or src.shape != dst.shape:
+            shapes = " and ".join(f"{n} {'x'.join(map(str, v.shape)) or 'a scalar'}"
+                                  for n, v in ((source, src), (dest, dst)))
+            raise CosimError(f"cannot connect {source} to {dest}: arrays connect to arrays of the same shape "
+                             f"(here {shapes}), or element by element ({source}[1] ...)")
+        pairs = zip(self.fmus[split(source)[0]].elements[split(source)[1]],
+                    self.fmus[split(dest)[0]].elements[split(dest)[1]])
+        return [(f"{split(source)[0]}.{a.name}", f"{split(dest)[0]}.{b.name}") for a, b in pairs]
 
     def _tables(self, inputs, folder, driven):
         """Signals (into self.signals) and events [(time, changes)] of the input tables {instance: path}."""

@@ -101,6 +101,13 @@ class FMU:
         system = {fmu_name: system_name for system_name, fmu_name in names.items()}
         self._system_name = lambda name: system.get(name, name)
         self.variables = {self._system_name(v.name): v for v in self.md.modelVariables}
+        # an FMI 3.0 array of numbers is also its elements, y[1], y[2], ... (typed.Element)
+        self.elements = {name: typed.elements(v, name) for name, v in self.variables.items()
+                         if typed.family(v) == "Array" and typed.FAMILY.get(v.type) in typed.NUMERIC}
+        self.variables.update({e.name: e for parts in self.elements.values() for e in parts})
+        # each array's values as last set (FMI 3.0 sets an array whole), from its start values (0 without)
+        self._held = {self.variables[name].valueReference: [typed.number(e.start, e) for e in parts]
+                      for name, parts in self.elements.items()}
         self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
         experiment = self.md.defaultExperiment
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
@@ -122,7 +129,13 @@ class FMU:
         return var
 
     def names(self, causality):
-        return [self._system_name(v.name) for v in self.md.modelVariables if v.causality == causality]
+        """The system's names of the variables of a causality, an array of numbers as its elements."""
+        return [x for v in self.md.modelVariables if v.causality == causality
+                for x in self._expand(self._system_name(v.name))]
+
+    def _expand(self, name):
+        """[name], or an array's element names."""
+        return [e.name for e in self.elements[name]] if name in self.elements else [name]
 
     def feedthrough(self):
         """{output name: set of input names it depends on directly}, from ModelStructure, or as the user
@@ -136,8 +149,9 @@ class FMU:
         deps = {}
         for unknown in self.md.outputs:
             d = unknown.dependencies
-            deps[self._system_name(unknown.variable.name)] = \
-                inputs if d is None else {self._system_name(v.name) for v in d} & inputs
+            on = inputs if d is None else {x for v in d for x in self._expand(self._system_name(v.name))} & inputs
+            for name in self._expand(self._system_name(unknown.variable.name)):
+                deps[name] = on
         for name in self.names("output"):
             deps.setdefault(name, inputs)
         return deps
@@ -145,7 +159,8 @@ class FMU:
     def silent_outputs(self):
         """The outputs whose ModelStructure gives no dependencies attribute (FMI 2.0: they depend on every
         input)."""
-        listed = {self._system_name(u.variable.name) for u in self.md.outputs if u.dependencies is not None}
+        listed = {x for u in self.md.outputs if u.dependencies is not None
+                  for x in self._expand(self._system_name(u.variable.name))}
         return [name for name in self.names("output") if name not in listed]
 
     # --- life cycle -------------------------------------------------------------------------------
@@ -214,12 +229,21 @@ class FMU:
 
     def set(self, names, values, time=None):
         """Set variables by name; values must already have the variables' types (see typed.parse_value)."""
-        groups = {}
+        groups, arrays = {}, {}
         for name, value in zip(names, values):
             var = self.variables[name]
+            if isinstance(var, typed.Element) or name in self.elements:   # the whole array is set (held)
+                whole = var.array if isinstance(var, typed.Element) else var
+                held = arrays.setdefault(whole.valueReference, (whole, self._held[whole.valueReference]))[1]
+                held[var.offset if isinstance(var, typed.Element) else slice(None)] = value
+                continue
             vrs, vals = groups.setdefault(typed.call_type(var, self.fmi3), ([], []))
             vrs.append(var.valueReference)
             vals.append(value)
+        for whole, held in arrays.values():
+            vrs, vals = groups.setdefault(typed.call_type(whole, self.fmi3), ([], []))
+            vrs.append(whole.valueReference)
+            vals.extend(held)
         for kind, (vrs, vals) in groups.items():
             self.call(f"set{kind}", vrs, vals, time=time)
 
@@ -230,7 +254,8 @@ class FMU:
 
     def writer(self, names):
         """A function taking a sequence of numbers for the variables `names`, made once like reader."""
-        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3), "set")
+        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self._held),
+                             "set")
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h."""

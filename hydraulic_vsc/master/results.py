@@ -40,7 +40,7 @@ class Results(Mapping):
     in the CSV's order (`list(res)`, `res.keys()`, `res.items()`, `len(res)`, `"plant.F" in res`)."""
 
     time: np.ndarray
-    columns: dict                       # "instance.variable" -> np.ndarray, aligned with time
+    columns: dict   # "instance.variable" -> np.ndarray, aligned with time (Int64 and UInt64: np.int64, np.uint64, exact)
     complete: bool = True
     error: str = ""
     log: dict = field(default_factory=dict)   # instance -> [(status, message), ...]
@@ -50,7 +50,6 @@ class Results(Mapping):
     worst_late_s: float = 0.0                  # real-time runs: the latest of them [s]
     loops: list = field(default_factory=list)  # gauss-seidel: [(loop description, most passes at one exchange)]
     unrecorded: list = field(default_factory=list)   # "instance.variable" of String outputs (not numbers)
-    rounded: list = field(default_factory=list)   # Int64/UInt64 columns with a value beyond 2**53 (float64)
     stopped: tuple = None   # (instance, time [s]) of the FMU that asked to end the simulation, if one did
 
     def stop_note(self):

@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import CosimError, Terminated
 from .results import _STOP, Interrupted, Results, RunFailed
+from . import typed
 from .typed import NUMERIC, family
 
 FLUSH_EVERY = 500   # exchanges between writes to a sink
@@ -81,6 +82,9 @@ class _Exchanges:
         # initialization mode, before the FMUs' outputs are read
         self.values = [_start(system.variable(c)) for c in self.columns]
         self.rows = np.empty((n + 1, len(self.columns)))
+        # float64 rows hold 53 bits: the Int64 and UInt64 columns are also kept exactly, beside them
+        self.exact = [(i, np.zeros(n + 1, np.int64 if system.variable(c).type == "Int64" else np.uint64))
+                      for i, c in enumerate(self.columns) if system.variable(c).type in ("Int64", "UInt64")]
         self.times = t0 + h * np.arange(n + 1)
         self.recorded = self.sent = 0   # rows recorded, and given to the sink
         self.stopped = None   # (instance, time) of an FMU that asked to end the simulation
@@ -88,20 +92,24 @@ class _Exchanges:
     def flush(self):
         """Give the sink the rows not yet given to it."""
         if self.sink is not None and self.recorded > self.sent:
-            self.sink.write(self.times[self.sent:self.recorded], self.rows[self.sent:self.recorded])
+            rows = self.rows[self.sent:self.recorded]
+            if self.exact:   # Python ints, written with all their digits
+                rows = rows.astype(object)
+                for i, column in self.exact:
+                    rows[:, i] = column[self.sent:self.recorded].tolist()
+            self.sink.write(self.times[self.sent:self.recorded], rows)
             self.sent = self.recorded
 
     def results(self, complete, error):
         k, system = self.recorded, self.system
         columns = {c: self.rows[:k, i].copy() for i, c in enumerate(self.columns)}
+        for i, column in self.exact:
+            columns[self.columns[i]] = column[:k].copy()
         return Results(self.times[:k], columns,
                        complete, error, {name: list(fmu.log) for name, fmu in system.fmus.items()},
                        {c: system.unit(c) for c in self.columns},
                        unrecorded=[f"{inst}.{x}" for inst in self.order for x in system.fmus[inst].names("output")
                                    if f"{inst}.{x}" not in self.index],
-                       # rows are float64: a 64-bit whole number beyond 2**53 keeps its first 53 bits only
-                       rounded=[c for c, v in columns.items() if system.variable(c).type in ("Int64", "UInt64")
-                                and len(v) and np.abs(v).max() > 2.0**53],
                        stopped=self.stopped)
 
     def read(self, p, t):
@@ -194,6 +202,8 @@ class _Exchanges:
             if p.read:
                 self.read(p, stop.time)
         self.rows[k + 1] = self.values
+        for i, column in self.exact:
+            column[k + 1] = self.values[i]
         self.times[k + 1] = stop.time
         self.recorded = k + 2
         self.flush()
@@ -214,6 +224,7 @@ class _Exchanges:
     def loop(self, plan, stages, real_time, loop_tolerance, loop_passes):
         """The exchanges: events, visits (loops iterated), the row, the steps; the Results."""
         system, values, rows, h, t0, n, sink = self.system, self.values, self.rows, self.h, self.t0, self.n, self.sink
+        exact = self.exact
         read = self.read
         visits, reading = self.schedule(plan, stages)
         most = {v.description: 0 for v in visits if isinstance(v, _Loop)}
@@ -251,6 +262,8 @@ class _Exchanges:
                 if p.feeds:
                     read(p, t)
             rows[k] = values
+            for i, column in exact:
+                column[k] = values[i]
             self.recorded = k + 1
             if k + 1 - self.sent >= FLUSH_EVERY or k == n:
                 self.flush()
@@ -300,14 +313,9 @@ def _initialize(system, ports, coupling, index, values, t0):
 
 
 def _start(var):
-    """The variable's start value as a number, 0 if it has none."""
-    start = var.start
-    if start is None or start == "":
-        return 0.0
-    if family(var) == "Boolean":
-        return float(str(start).lower() in ("true", "1"))
+    """The variable's start value as a number (whole numbers exact, Booleans 0/1), 0 if it has none."""
     try:
-        return float(start)
+        return typed.number(var.start, var) + 0   # a Boolean as 0/1
     except ValueError:
         return 0.0
 

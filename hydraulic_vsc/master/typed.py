@@ -4,9 +4,12 @@ over preallocated ctypes arrays, made once and called at every exchange step.
 
 The master records and connects numbers: Integers, Enumerations and Booleans (as 0/1) travel as Python
 numbers in the stepping loop and the results; Strings are parameters only (fmpy's simulate_fmu records no
-String outputs either).
+String outputs either). An FMI 3.0 array of numbers is seen as its elements (Element), `y[1]`, `y[2]`, ...,
+each recorded, connected and set like a scalar; one get or set call serves all of an array's elements.
 """
+import itertools
 import math
+import re
 
 # FMI 3.0's types -> the family the master treats them as (FMI 2.0's names are their own family)
 FAMILY = {"Real": "Real", "Float32": "Real", "Float64": "Real", "Integer": "Integer", "Enumeration": "Enumeration",
@@ -23,6 +26,53 @@ RANGES = {"Integer": (-2**31, 2**31 - 1), "Enumeration": (-2**31, 2**31 - 1),
           **{f"Int{bits}": (-2**(bits - 1), 2**(bits - 1) - 1) for bits in (8, 16, 32, 64)},
           **{f"UInt{bits}": (0, 2**bits - 1) for bits in (8, 16, 32, 64)}}
 FLOAT32_MAX = 3.4028234663852886e38
+
+
+WHOLE = re.compile(r"[+-]?[0-9]+$")
+
+
+class Element:
+    """One element of an FMI 3.0 array variable, named like FMI 3.0's structured names with 1-based indices
+    (`y[2]`, `A[1,2]`), with the array's type, causality, variability, unit and bounds; `offset` is its
+    place in the array's values (row-major, as fmi3Get/Set serialize them)."""
+    dimensions = ()
+    shape = ()
+
+    def __init__(self, array, offset, name, start):
+        self.array, self.offset, self.name, self.start = array, offset, name, start
+
+    def __getattr__(self, key):   # everything else is the array's
+        if key == "array":   # not set yet (a copy being made)
+            raise AttributeError(key)
+        return getattr(self.array, key)
+
+
+def size(var):
+    """The number of values of a variable: its elements for an array, else 1."""
+    return math.prod(var.shape) if getattr(var, "dimensions", None) else 1
+
+
+def elements(var, base=None):
+    """The Elements of the array variable `var` in row-major order, named after `base` (default its name)."""
+    starts = str(var.start).split() if var.start not in (None, "") else []
+    starts = starts if len(starts) == size(var) else [None] * size(var)
+    indices = itertools.product(*(range(1, n + 1) for n in var.shape))
+    return [Element(var, k, f"{base or var.name}[{','.join(map(str, index))}]", start)
+            for k, (index, start) in enumerate(zip(indices, starts))]
+
+
+def number(text, var):
+    """A start value (text from the model description, or None) as a number of the variable's family, 0 for
+    None; whole numbers exact."""
+    kind = family(var)
+    if text is None or text == "":
+        return 0.0 if kind == "Real" else 0
+    if kind == "Boolean":
+        return str(text).strip().lower() in ("true", "1")
+    if kind in ("Integer", "Enumeration") and WHOLE.match(str(text).strip()):
+        return int(str(text).strip())
+    value = float(text)
+    return value if kind == "Real" else int(value)
 
 
 def family(var):
@@ -108,6 +158,8 @@ def parse_value(text_or_value, var):
             raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite (got {v!r})")
+    elif kind == "Array" and FAMILY.get(var.type) in NUMERIC:
+        return _parse_array(v, var)
     else:
         raise ValueError(f"{name} has type {var.type}{' (an array)' if kind == 'Array' else ''}, which this "
                          f"master does not set")
@@ -115,11 +167,27 @@ def parse_value(text_or_value, var):
     if wrong:
         raise ValueError(f"{name} is {wrong}: give a {'' if kind == 'Real' else 'whole '}number in that range "
                          f"(got {v!r})")
-    if var.min is not None and value < float(var.min):
+    if var.min is not None and value < _bound(var.min):
         raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
-    if var.max is not None and value > float(var.max):
+    if var.max is not None and value > _bound(var.max):
         raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
     return value
+
+
+def _parse_array(v, var):
+    """A whole array's values, space-separated ("1 2", as fmpy's start_values and fmusim take them) or a
+    list, each parsed for the element type."""
+    texts = v.split() if isinstance(v, str) else list(v) if isinstance(v, (list, tuple)) else [v]
+    if len(texts) != size(var):
+        raise ValueError(f"{var.name} is an array of {size(var)} {var.type}: give {size(var)} values, "
+                         f"space-separated (got {v!r})")
+    return [parse_value(text, e) for text, e in zip(texts, elements(var))]
+
+
+def _bound(text):
+    """A declared min or max as a number: an int where it is written as a whole number, so that a 64-bit
+    value is compared with it exactly (Python compares ints and floats exactly)."""
+    return int(text) if WHOLE.match(str(text).strip()) else float(text)
 
 
 def check_number(value, var):
@@ -147,28 +215,44 @@ def _groups(variables, fmi3):
     return list(groups.items())
 
 
+def _layout(variables, positions):
+    """(the variables whose value references the call takes, each once: an Element's array in its place,
+    the offset of each position's value among the call's values, the number of values)."""
+    wholes, offsets, count = {}, [], 0
+    for i in positions:
+        var = variables[i]
+        whole = var.array if isinstance(var, Element) else var
+        if id(whole) not in wholes:
+            wholes[id(whole)] = (whole, count)
+            count += size(whole)
+        offsets.append(wholes[id(whole)][1] + (var.offset if isinstance(var, Element) else 0))
+    return [w for w, _ in wholes.values()], offsets, count
+
+
 def _calls(slave, variables, fmi3, direction):
     """For each call type: (positions, FMI function, value references, values array, extra arguments,
-    converter of a Python number to the array's type or None)."""
+    converter of a Python number to the array's type or None, offset of each position's value in the array
+    or None where they are the positions' order)."""
     from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
     calls = []
     for kind, positions in _groups(variables, fmi3):
-        n = len(positions)
-        vrs = (fmi2ValueReference * n)(*(variables[i].valueReference for i in positions))
-        values = (ctype(kind, fmi3) * n)()
+        wholes, offsets, count = _layout(variables, positions)
+        vrs = (fmi2ValueReference * len(wholes))(*(w.valueReference for w in wholes))
+        values = (ctype(kind, fmi3) * count)()
         function = getattr(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}")
         convert = None if kind in ("Real", "Float64", "Float32") else bool if kind == "Boolean" and fmi3 else int
-        calls.append((positions, function, vrs, values, (n,) if fmi3 else (), convert))
+        calls.append((positions, function, vrs, values, (count,) if fmi3 else (), convert,
+                      None if offsets == list(range(count)) else offsets))
     return calls
 
 
 def reader(slave, variables, fmi3):
     """A function of no arguments returning the current values of `variables` (model variables of numeric
-    types) as a list in their order: one FMI call per type."""
+    types, Elements of arrays) as a list in their order: one FMI call per type."""
     component = slave.component
     calls = _calls(slave, variables, fmi3, "Get")
-    if len(calls) == 1:   # the common case: no reordering
-        _, get, vrs, values, extra, _ = calls[0]
+    if len(calls) == 1 and calls[0][6] is None:   # the common case: no reordering
+        _, get, vrs, values, extra, _, _ = calls[0]
         n = len(vrs)
 
         def read_one_type():
@@ -178,30 +262,39 @@ def reader(slave, variables, fmi3):
     out = [0] * len(variables)
 
     def read():
-        for positions, get, vrs, values, extra, _ in calls:
+        for positions, get, vrs, values, extra, _, offsets in calls:
             get(component, vrs, len(vrs), values, *extra)
-            for i, v in zip(positions, values):
+            for i, v in zip(positions, values if offsets is None else [values[o] for o in offsets]):
                 out[i] = v
         return list(out)
     return read
 
 
-def writer(slave, variables, fmi3):
+def writer(slave, variables, fmi3, held=None):
     """A function taking a sequence of numbers for `variables` (in their order) and setting them: one FMI
-    call per type, Integers and Booleans converted to their C types."""
+    call per type, Integers and Booleans converted to their C types. An array's elements that are not among
+    `variables` keep the values `held` gives ({value reference: list of the array's values})."""
     component = slave.component
     calls = _calls(slave, variables, fmi3, "Set")
-    if len(calls) == 1 and calls[0][5] is None:   # all Real: no conversion, no reordering
-        _, put, vrs, values, extra, _ = calls[0]
+    if len(calls) == 1 and calls[0][5] is None and calls[0][6] is None:   # all Real, in order
+        _, put, vrs, values, extra, _, _ = calls[0]
         n = len(vrs)
 
         def write_reals(new):
             values[:] = new
             put(component, vrs, n, values, *extra)
         return write_reals
+    for positions, _, _, values, _, _, offsets in calls:   # the array elements no position writes
+        if offsets is not None:
+            wholes = _layout(variables, positions)[0]
+            values[:] = [v for w in wholes for v in (held or {}).get(w.valueReference, [0] * size(w))]
 
     def write(new):
-        for positions, put, vrs, values, extra, convert in calls:
-            values[:] = [new[i] if convert is None else convert(new[i]) for i in positions]
+        for positions, put, vrs, values, extra, convert, offsets in calls:
+            if offsets is None:
+                values[:] = [new[i] if convert is None else convert(new[i]) for i in positions]
+            else:
+                for i, o in zip(positions, offsets):
+                    values[o] = new[i] if convert is None else convert(new[i])
             put(component, vrs, len(vrs), values, *extra)
     return write

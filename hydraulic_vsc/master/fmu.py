@@ -4,11 +4,11 @@ from ctypes import byref
 from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
-from .errors import CosimError, did_you_mean
+from .errors import CosimError, Terminated, did_you_mean
 from .unzip import check_archive, unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
-ERROR = 3
+DISCARD, ERROR = 2, 3
 
 
 _INSTANCES = {}   # instance name -> FMU, for the logger
@@ -101,6 +101,13 @@ class FMU:
         system = {fmu_name: system_name for system_name, fmu_name in names.items()}
         self._system_name = lambda name: system.get(name, name)
         self.variables = {self._system_name(v.name): v for v in self.md.modelVariables}
+        # an FMI 3.0 array of numbers is also its elements, y[1], y[2], ... (typed.Element)
+        self.elements = {name: typed.elements(v, name) for name, v in self.variables.items()
+                         if typed.family(v) == "Array" and typed.FAMILY.get(v.type) in typed.NUMERIC}
+        self.variables.update({e.name: e for parts in self.elements.values() for e in parts})
+        # each array's values as last set (FMI 3.0 sets an array whole), from its start values (0 without)
+        self._held = {self.variables[name].valueReference: [typed.number(e.start, e) for e in parts]
+                      for name, parts in self.elements.items()}
         self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
         experiment = self.md.defaultExperiment
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
@@ -122,7 +129,13 @@ class FMU:
         return var
 
     def names(self, causality):
-        return [self._system_name(v.name) for v in self.md.modelVariables if v.causality == causality]
+        """The system's names of the variables of a causality, an array of numbers as its elements."""
+        return [x for v in self.md.modelVariables if v.causality == causality
+                for x in self._expand(self._system_name(v.name))]
+
+    def _expand(self, name):
+        """[name], or an array's element names."""
+        return [e.name for e in self.elements[name]] if name in self.elements else [name]
 
     def feedthrough(self):
         """{output name: set of input names it depends on directly}, from ModelStructure, or as the user
@@ -136,8 +149,9 @@ class FMU:
         deps = {}
         for unknown in self.md.outputs:
             d = unknown.dependencies
-            deps[self._system_name(unknown.variable.name)] = \
-                inputs if d is None else {self._system_name(v.name) for v in d} & inputs
+            on = inputs if d is None else {x for v in d for x in self._expand(self._system_name(v.name))} & inputs
+            for name in self._expand(self._system_name(unknown.variable.name)):
+                deps[name] = on
         for name in self.names("output"):
             deps.setdefault(name, inputs)
         return deps
@@ -145,7 +159,8 @@ class FMU:
     def silent_outputs(self):
         """The outputs whose ModelStructure gives no dependencies attribute (FMI 2.0: they depend on every
         input)."""
-        listed = {self._system_name(u.variable.name) for u in self.md.outputs if u.dependencies is not None}
+        listed = {x for u in self.md.outputs if u.dependencies is not None
+                  for x in self._expand(self._system_name(u.variable.name))}
         return [name for name in self.names("output") if name not in listed]
 
     # --- life cycle -------------------------------------------------------------------------------
@@ -214,12 +229,21 @@ class FMU:
 
     def set(self, names, values, time=None):
         """Set variables by name; values must already have the variables' types (see typed.parse_value)."""
-        groups = {}
+        groups, arrays = {}, {}
         for name, value in zip(names, values):
             var = self.variables[name]
+            if isinstance(var, typed.Element) or name in self.elements:   # the whole array is set (held)
+                whole = var.array if isinstance(var, typed.Element) else var
+                held = arrays.setdefault(whole.valueReference, (whole, self._held[whole.valueReference]))[1]
+                held[var.offset if isinstance(var, typed.Element) else slice(None)] = value
+                continue
             vrs, vals = groups.setdefault(typed.call_type(var, self.fmi3), ([], []))
             vrs.append(var.valueReference)
             vals.append(value)
+        for whole, held in arrays.values():
+            vrs, vals = groups.setdefault(typed.call_type(whole, self.fmi3), ([], []))
+            vrs.append(whole.valueReference)
+            vals.extend(held)
         for kind, (vrs, vals) in groups.items():
             self.call(f"set{kind}", vrs, vals, time=time)
 
@@ -230,14 +254,24 @@ class FMU:
 
     def writer(self, names):
         """A function taking a sequence of numbers for the variables `names`, made once like reader."""
-        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3), "set")
+        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self._held),
+                             "set")
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h."""
         component = self._slave.component
         if not self.fmi3:
+            from fmpy.fmi1 import FMICallException
             do_step = self._slave.fmi2DoStep
-            return self._guarded(lambda t, h: do_step(component, t, h, 1), "doStep")
+
+            def step2(t, h):
+                try:
+                    do_step(component, t, h, 1)
+                except FMICallException as e:
+                    if e.status == DISCARD:
+                        self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
+                    raise
+            return self._guarded(step2, "doStep")
         from ctypes import c_bool, c_double
         do_step = self._slave.fmi3DoStep
         event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
@@ -245,10 +279,34 @@ class FMU:
 
         def step(t, h):
             do_step(component, t, h, True, *flags)
-            if terminate.value:
-                raise CosimError(f"{self.instance}: asked to terminate the simulation at t = {t + h:.6g} s"
-                                 f"{self._last_log()}")
+            if terminate.value or early.value:
+                self._returned3(t, h, terminate.value, early.value, last.value)
         return self._guarded(step, "doStep")
+
+    def _terminated2(self, t, h):
+        """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,
+        4.2.3: fmi2GetBooleanStatus(fmi2Terminated)), at its fmi2LastSuccessfulTime (t + h if it gives none)."""
+        from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+        try:
+            if not self._slave.getBooleanStatus(fmi2Terminated):
+                return
+        except FMICallException:   # an FMU that cannot say: an ordinary discard
+            return
+        try:
+            when = self._slave.getRealStatus(fmi2LastSuccessfulTime)
+        except FMICallException:
+            when = t + h
+        raise Terminated(self.instance, min(max(when, t), t + h))
+
+    def _returned3(self, t, h, terminate, early, last):
+        """fmi3DoStep(t, h) returned terminateSimulation or earlyReturn: the run ends at t + h, as fmpy and
+        fmusim end it; an early return, which the master does not allow at instantiation (earlyReturnAllowed
+        false: its grid is fixed), is an error (FMI 3.0, fmi3DoStep), as it is in both."""
+        if early:
+            raise CosimError(f"{self.instance}: doStep returned early at t = {last:.6g} s (step from t = {t:.6g} s), "
+                             f"which this master does not allow (earlyReturnAllowed false){self._last_log()}")
+        raise Terminated(self.instance, t + h)
 
     def _guarded(self, function, name, time=None):
         """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.

@@ -93,7 +93,8 @@ def flipped(fmu, member, out):
 
 
 def test_a_corrupt_fmu_is_named_with_its_member_in_one_line(tmp_path, fmu_dir):
-    member = "resources/hvsc_slave_HydraulicActuator.py"
+    from hydraulic_vsc.build import package_of
+    member = f"resources/{package_of(fmu_dir / 'HydraulicActuator.fmu')}/fmu_src/HydraulicActuator.py"   # the wrapper
     flipped(fmu_dir / "HydraulicActuator.fmu", member, tmp_path / "flip.fmu")
     corrupt = f"flip.fmu is a corrupt archive: member {member} fails its CRC check"
     run = cli("run", "--plant", "flip.fmu", "--build-dir", fmu_dir, cwd=tmp_path)

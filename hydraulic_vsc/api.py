@@ -143,7 +143,7 @@ def warn_unconnected(system):
     """A warning (UnconnectedInput) for each input of `system` that nothing drives, naming the value it keeps."""
     for name, start, unit in system.unconnected():
         warnings.warn(UnconnectedInput(f"{name} is connected to nothing (no connection, signal, table or --set): "
-                                       f"it keeps its start value, {start}{f' {unit}' if unit else ''}, "
+                                       f"it keeps its start value, {start}{f' {unit}' if unit not in (None, '1') else ''}, "
                                        f"throughout"), stacklevel=2)
 
 

@@ -1,6 +1,7 @@
 """hydraulic-vsc: build the FMUs, run scenarios, inspect FMUs. A thin layer over hydraulic_vsc.api.
 
-Exit status: 0 done, 1 the run failed part-way (the rows computed so far are written), 2 bad input.
+Exit status: 0 done, 1 the run failed part-way (the rows computed so far are written) or a check found
+problems, 2 bad input, 130 interrupted, 141 stdout's reader went away (SIGPIPE's status).
 """
 import atexit
 import json

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 # only what `run` needs: sweep, plots (matplotlib), report (scipy), ssp come with their commands
-from . import api, build as builder
+from . import api, build as builder, store
 from .analysis import metrics, targets
 from .cli_args import parser, solver, system
 from .files import atomic_open, check_output_file, check_output_folder
@@ -48,19 +48,24 @@ def cmd_run(args):
         raise CosimError("--input is the table of the FMU given with --fmu")
     if args.fmu and args.scenario:
         raise CosimError(f"give a scenario or --fmu, not both (got {args.scenario} and --fmu {args.fmu})")
+    parquet = run_format(args)
     if not args.fmu:
         build_first(api.load_scenario(args.scenario), args)
     started = time.perf_counter()
     try:
         results = api.run(api.fmu_scenario(args.fmu, args.input) if args.fmu else args.scenario, **system(args),
                           step=args.step, stop_time=args.stop_time, coupling=args.coupling, verbose=args.verbose,
-                          real_time=args.real_time, stream_to=args.out, isolate=args.isolate, timeout=args.timeout,
-                          **solver(args))
+                          real_time=args.real_time, stream_to=None if parquet else args.out, isolate=args.isolate,
+                          timeout=args.timeout, **solver(args))
     except RunFailed as e:
+        if parquet and len(e.results.time):
+            store.write_run(e.results, args.out, args.precision)
         if len(e.results.time):
             print(f"hydraulic-vsc: {len(e.results.time)} rows up to t = {e.results.time[-1]:.6g} s "
                   f"written to {args.out} (incomplete)", file=sys.stderr)
         raise
+    if parquet:
+        store.write_run(results, args.out, args.precision)
     elapsed = time.perf_counter() - started
     values = None
     try:
@@ -78,6 +83,15 @@ def cmd_run(args):
         from .analysis import plots
         plots.components(results, args.plot, title=args.scenario or BASELINE)
     print(summary(results, args, elapsed, values))
+
+
+def run_format(args):
+    """True for Parquet results (--format parquet, or an --out ending .parquet); sets run's default --out."""
+    parquet = args.format == "parquet" or (args.format is None and str(args.out or "").endswith(store.SUFFIX))
+    args.out = args.out or ("results.parquet" if parquet else "results.csv")
+    if args.precision != "float64" and not parquet:
+        raise CosimError("--precision applies to Parquet results: add --format parquet")
+    return parquet
 
 
 def summary(results, args, elapsed, values):
@@ -198,10 +212,10 @@ def cmd_plot(args):
         table = inputs[0] / sweep.TABLE if inputs[0].is_dir() else inputs[0]
         print(f"wrote {sweep.plot(table, args.out, args.title)}")
         return
-    runs = [(p.stem, api.read_csv(p)) for p in inputs]
+    runs = [(p.stem, store.read_results(p)) for p in inputs]
     if args.components:
         if len(runs) != 1:
-            raise CosimError("--components draws one run: give one result CSV")
+            raise CosimError("--components draws one run: give one result file")
         path = plots.components(runs[0][1], args.out, args.title)
     else:
         path = plots.responses(runs, args.out, args.title)
@@ -279,6 +293,8 @@ def main(argv=None):
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _stop)
     try:
+        if args.command == "run":
+            run_format(args)   # the default --out, checked with the others
         check_outputs(args)
         return COMMANDS[args.command](args) or 0   # a command returns its exit status, or None for 0
     except Interrupted as e:

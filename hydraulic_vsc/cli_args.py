@@ -180,13 +180,22 @@ def _run(sub):
     r.add_argument("--stop-time", type=_number, help="stop time in s (default: the scenario's)")
     r.add_argument("--coupling", choices=COUPLINGS, help="gauss-seidel (default) or jacobi; see README")
     _solver_options(r, single=True)
-    r.add_argument("--out", default="results.csv", help="result CSV (default: results.csv)")
+    r.add_argument("--out", help="the result file (default: results.csv, or results.parquet with --format parquet)")
+    _format_options(r, "the result file: csv (default; streamed as the run goes) or parquet (columnar, "
+                       "compressed, written at the end)")
     r.add_argument("--real-time", action="store_true",
                    help="pace the exchanges to the wall clock (hardware-in-the-loop style) and report overruns")
     _isolation_options(r)
     r.add_argument("--metrics", metavar="FILE.json", help="write the step-response metrics (README) as JSON")
     r.add_argument("--plot", metavar="FILE.png", help="draw F, u_c, u_n and u against time")
     return r
+
+
+def _format_options(p, text):
+    from .store import FORMATS, PRECISIONS
+    p.add_argument("--format", choices=FORMATS, help=text)
+    p.add_argument("--precision", choices=PRECISIONS, default="float64",
+                   help="the signals' precision in Parquet files (default float64; time stays float64)")
 
 
 def _sweep(sub):
@@ -212,8 +221,8 @@ def _sweep(sub):
 
 
 def _plot(sub):
-    pl = sub.add_parser("plot", help="draw result CSVs, or a sweep's table, as a PNG")
-    pl.add_argument("inputs", nargs="+", help="result CSV files, or a sweep's folder or table.csv")
+    pl = sub.add_parser("plot", help="draw result files, or a sweep's table, as a PNG")
+    pl.add_argument("inputs", nargs="+", help="result files (CSV or Parquet), or a sweep's folder or table")
     pl.add_argument("--out", default="figure.png", help="the PNG (default: figure.png)")
     pl.add_argument("--components", action="store_true", help="draw u_c, u_n and u of one run")
     pl.add_argument("--title", default="", help="a title for the figure")

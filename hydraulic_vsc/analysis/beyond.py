@@ -5,7 +5,7 @@ import dataclasses
 import math
 from pathlib import Path
 
-from .. import api, sweep
+from .. import api, store, sweep
 from ..controller import hydraulic_stiffness, rate_scale
 from ..plant import PlantParameters
 from . import delay_model, metrics, plots, ringing, targets
@@ -292,7 +292,7 @@ def fault_run(run, name, sc, onset, point, rig):
 def after(file, onset):
     if onset is None:
         return None
-    res = api.read_csv(file)
+    res = store.read_results(file)
     f = metrics.after_fault(res.time, res["plant.F"], res["controller.F_d"], onset)
     return [f["fault_peak_N"], f["recovery_time_s"]]
 

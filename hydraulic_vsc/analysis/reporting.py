@@ -2,7 +2,7 @@
 sweeps (each once, into BUILD/report/NAME), and a scenario's controller parameters."""
 from pathlib import Path
 
-from .. import api, sweep
+from .. import api, store, sweep
 from ..controller import ControllerParameters
 
 LAWS = {1: "constant", 2: "constant plus proportional", 3: "power"}
@@ -58,6 +58,6 @@ class Runner:
     def results(self, name, row):
         key = (name, row["file"])
         if key not in self._read:
-            self._read[key] = api.read_csv(self.done[name][2].parent / row["file"])
+            self._read[key] = store.read_results(self.done[name][2].parent / row["file"])
         return self._read[key]
 

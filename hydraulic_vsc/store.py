@@ -1,0 +1,180 @@
+"""Columnar results: a run's signals and a sweep's table as Parquet files (pyarrow), read back whole or by run
+and by column.
+
+Parquet, not HDF5: each run is a file of its own, written by whichever worker ran it (a Dask worker sharing no
+files with its client, a process killed mid-sweep) and renamed into place when complete, so there is no one
+file that many writers must lock and that a crash can leave unreadable; a folder of them is one dataset that
+pyarrow (and pandas, Polars, DuckDB, Spark) reads in one call, only the columns asked for. Compression is per
+column (zstd over byte-stream-split floats); float32 is a type of the file, not a cast on reading.
+
+A run's file holds `run` (its index in the sweep, -1 for a lone run), `time` (always float64: a float32 time
+of 9.999 s is 0.5 us off, which would move a reaching time), and the signals at the chosen precision; the
+units, whether the run completed and its error travel in the file's metadata.
+"""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .master import CosimError, Results
+
+FORMATS = ("csv", "parquet")
+PRECISIONS = ("float64", "float32")
+SUFFIX = ".parquet"
+_META = b"hydraulic_vsc"
+
+
+def _pyarrow():
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        raise CosimError("Parquet results need pyarrow: pip install pyarrow") from None
+    return pyarrow
+
+
+def _replace_from_partial(path, write):
+    """write(temporary path), then rename it to `path`: a file under its final name is never half-written."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        write(str(tmp))
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise CosimError(f"cannot write {path}: {e.strerror or e}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def run_table(results, precision="float64", columns=None, run=-1):
+    """A pyarrow Table of a run: run, time, and `columns` (default every recorded one) at `precision`."""
+    pa = _pyarrow()
+    if precision not in PRECISIONS:
+        raise CosimError(f"precision must be one of {', '.join(PRECISIONS)} (got {precision!r})")
+    names = list(results.columns) if columns is None else list(columns)
+    missing = [c for c in names if c not in results.columns]
+    if missing:
+        raise CosimError(f"no signal {', '.join(missing)} in the run (have {', '.join(results.columns)})")
+    kind = pa.float64() if precision == "float64" else pa.float32()
+    n = len(results.time)
+    arrays = [pa.array(np.full(n, run, dtype=np.int64)), pa.array(np.asarray(results.time, dtype=np.float64))]
+    arrays += [pa.array(np.asarray(results.columns[c], dtype=precision), type=kind) for c in names]
+    meta = {"units": {c: results.units.get(c) for c in names}, "complete": bool(results.complete),
+            "error": results.error}
+    schema = pa.schema([("run", pa.int64()), ("time", pa.float64())] + [(c, kind) for c in names],
+                       metadata={_META: json.dumps(meta).encode()})
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def write_run(results, path, precision="float64", columns=None, run=-1):
+    """Write a run's results (`columns`, default all) as a Parquet file, atomically; return its path."""
+    _pyarrow()
+    import pyarrow.parquet as pq
+    table = run_table(results, precision, columns, run)
+    floats = [f.name for f in table.schema if f.name != "run"]
+    return _replace_from_partial(path, lambda tmp: pq.write_table(
+        table, tmp, compression="zstd", use_byte_stream_split=floats, use_dictionary=["run"],
+        row_group_size=max(1, table.num_rows)))
+
+
+def _read(path, what, read):
+    path = Path(path)
+    if not path.is_file():   # a device or a FIFO would be read for ever
+        raise CosimError(f"cannot read {what} {path}: not a file")
+    _pyarrow()
+    import pyarrow
+    try:
+        return read(str(path))
+    except (OSError, pyarrow.ArrowException) as e:
+        raise CosimError(f"cannot read {what} {path}: {' '.join(str(e).split())}") from None
+
+
+def read_run(path):
+    """Results from a run's Parquet file (write_run), float32 columns widened to float64."""
+    import pyarrow.parquet as pq
+    table = _read(path, "results", pq.read_table)
+    raw = (table.schema.metadata or {}).get(_META)
+    if raw is None or table.column_names[:2] != ["run", "time"]:
+        raise CosimError(f"{path} is not a result file of this tool (run, time, then INSTANCE.VARIABLE columns)")
+    meta = json.loads(raw)
+    columns = {c: table.column(c).to_numpy().astype(np.float64) for c in table.column_names[2:]}
+    return Results(table.column("time").to_numpy(), columns, meta["complete"], meta["error"],
+                   units=meta["units"])
+
+
+def read_results(path):
+    """A run's results from its file, CSV or Parquet by the file's name."""
+    from . import api
+    return read_run(path) if str(path).endswith(SUFFIX) else api.read_csv(path)
+
+
+def _column(values, name):
+    """A table column as a pyarrow array: whole numbers (the run index), numbers, booleans, else text."""
+    pa = _pyarrow()
+    present = [v for v in values if v is not None]
+    if name == "run":
+        return pa.array([int(v) for v in values], pa.int64())
+    if present and all(isinstance(v, bool) for v in present):
+        return pa.array(values, pa.bool_())
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in present):
+        return pa.array([None if v is None else float(v) for v in values], pa.float64())
+    return pa.array([None if v is None else str(v) for v in values], pa.string())
+
+
+def write_table(rows, fields, path):
+    """A sweep's table (one row a run, the columns `fields`) as a Parquet file, atomically."""
+    _pyarrow()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    table = pa.table({f: _column([r.get(f) for r in rows], f) for f in fields})
+    return _replace_from_partial(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+
+
+def read_table(path):
+    """The rows of a sweep table written by write_table as the CSV reader (sweep.read_table) gives them:
+    numbers as floats (the run index too), empty and missing values as None."""
+    import pyarrow.parquet as pq
+    table = _read(path, "sweep table", pq.read_table)
+    rows = table.to_pylist()
+    for row in rows:
+        for k, v in row.items():
+            if isinstance(v, int) and not isinstance(v, bool):
+                row[k] = float(v)
+            elif v == "":
+                row[k] = None
+    return rows
+
+
+def read_sweep(out_dir, columns=None, runs=None, table="table.parquet"):
+    """Every kept run of a sweep in one pyarrow Table (run, time, then the signals), in the order of the runs:
+    `columns` limits the signals, `runs` the run indices. `.to_pandas()` gives a DataFrame (with pandas
+    installed). Only the runs its table lists as kept are read, so files of an earlier sweep in the folder
+    are not mixed in."""
+    pa = _pyarrow()
+    import pyarrow.dataset as ds
+    out_dir = Path(out_dir)
+    rows = read_table(out_dir / table)
+    wanted = None if runs is None else {int(r) for r in runs}
+    files = [(int(r["run"]), out_dir / r["file"]) for r in rows if r.get("file") and str(r["file"]).endswith(SUFFIX)
+             and (wanted is None or int(r["run"]) in wanted)]
+    if wanted is not None:
+        missing = sorted(wanted - {i for i, _ in files})
+        if missing:
+            raise CosimError(f"{out_dir}: no signals kept for run(s) {', '.join(map(str, missing[:10]))}")
+    if not files:
+        raise CosimError(f"{out_dir}: the sweep kept no run's signals (sweep --keep signals=... or --keep all)")
+    dataset = ds.dataset([str(p) for _, p in sorted(files)], format="parquet")
+    names = None if columns is None else ["run", "time", *columns]
+    if names is not None:
+        unknown = [c for c in names if c not in dataset.schema.names]
+        if unknown:
+            raise CosimError(f"{out_dir}: no signal {', '.join(unknown)} in the kept runs "
+                             f"(have {', '.join(dataset.schema.names[2:])})")
+    try:
+        return dataset.to_table(columns=names)
+    except (OSError, pa.ArrowException) as e:
+        raise CosimError(f"cannot read the runs of {out_dir}: {' '.join(str(e).split())}") from None

@@ -250,38 +250,49 @@ class FMU:
     def reader(self, names):
         """A function of no arguments returning the current values of the numeric variables `names` (a list,
         Booleans as 0/1); its ctypes arrays are made once: the reader is called at every exchange step."""
-        return self._guarded(typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3), "get")
+        return typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3, self._failure("get"))
 
     def writer(self, names):
         """A function taking a sequence of numbers for the variables `names`, made once like reader."""
-        return self._guarded(typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self._held),
-                             "set")
+        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self._failure("set"),
+                            self._held)
 
     def stepper(self):
-        """A function (t, h) doing one doStep from t over h."""
-        component = self._slave.component
+        """A function (t, h) doing one doStep from t over h, through a prepared call (typed.prepared)."""
+        from ctypes import c_bool, c_double, c_void_p
+        component, failed = c_void_p(self._slave.component), self._failure("doStep")
         if not self.fmi3:
-            from fmpy.fmi1 import FMICallException
-            do_step = self._slave.fmi2DoStep
+            do_step = typed.prepared(self._slave, "fmi2DoStep")
 
             def step2(t, h):
-                try:
-                    do_step(component, t, h, 1)
-                except FMICallException as e:
-                    if e.status == DISCARD:
+                status = do_step(component, c_double(t), c_double(h), 1)
+                if status > typed.WARNING:
+                    if status == DISCARD:
                         self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
-                    raise
-            return self._guarded(step2, "doStep")
-        from ctypes import c_bool, c_double
-        do_step = self._slave.fmi3DoStep
+                    failed(status, t)
+            return step2
+        do_step = typed.prepared(self._slave, "fmi3DoStep")
         event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
         flags = (byref(event), byref(terminate), byref(early), byref(last))
 
         def step(t, h):
-            do_step(component, t, h, True, *flags)
+            status = do_step(component, c_double(t), c_double(h), True, *flags)
+            if status > typed.WARNING:
+                failed(status, t)
             if terminate.value or early.value:
                 self._returned3(t, h, terminate.value, early.value, last.value)
-        return self._guarded(step, "doStep")
+        return step
+
+    def _failure(self, name):
+        """failed(status, t=None) for a prepared call `name`: raises CosimError naming the FMU, the call, the
+        time and the FMU's own account of it (its latest error line, else its latest line), as _guarded does
+        for fmpy's calls: an error ends the run, so no error line of an earlier call is there to be taken."""
+        def failed(status, t=None):
+            self._failed = status >= ERROR
+            when = f" at t = {t:.6g} s" if t is not None else ""
+            label = _STATUS[status].lower() if 0 <= status < len(_STATUS) else f"status {status}"
+            raise CosimError(f"{self.instance}: {name} returned {label}{when}{self._last_log()}")
+        return failed
 
     def _terminated2(self, t, h):
         """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,

@@ -26,6 +26,7 @@ RANGES = {"Integer": (-2**31, 2**31 - 1), "Enumeration": (-2**31, 2**31 - 1),
           **{f"Int{bits}": (-2**(bits - 1), 2**(bits - 1) - 1) for bits in (8, 16, 32, 64)},
           **{f"UInt{bits}": (0, 2**bits - 1) for bits in (8, 16, 32, 64)}}
 FLOAT32_MAX = 3.4028234663852886e38
+WARNING = 1   # fmi2Warning, fmi3Warning: a status above it is a failed call
 
 
 WHOLE = re.compile(r"[+-]?[0-9]+$")
@@ -229,72 +230,91 @@ def _layout(variables, positions):
     return [w for w, _ in wholes.values()], offsets, count
 
 
+def prepared(slave, name):
+    """The FMI function `name` of the slave's library as a bare ctypes function, for the calls of every exchange
+    step: its arguments are given as ready-made ctypes objects (no conversion per call) and its status is
+    returned, not checked (the caller checks it: fmpy's per-call logging and check are left out). A function
+    object of its own: fmpy's, with its argument types, stays as it was."""
+    from ctypes import c_int
+    function = slave.dll[name]
+    function.restype = c_int
+    return function
+
+
 def _calls(slave, variables, fmi3, direction):
-    """For each call type: (positions, FMI function, value references, values array, extra arguments,
+    """For each call type: (positions, the arguments of its prepared FMI call, the function, the values array,
     converter of a Python number to the array's type or None, offset of each position's value in the array
     or None where they are the positions' order)."""
+    from ctypes import c_size_t, c_void_p
     from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
+    component = c_void_p(slave.component)
     calls = []
     for kind, positions in _groups(variables, fmi3):
         wholes, offsets, count = _layout(variables, positions)
         vrs = (fmi2ValueReference * len(wholes))(*(w.valueReference for w in wholes))
         values = (ctype(kind, fmi3) * count)()
-        function = getattr(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}")
+        function = prepared(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}")
         convert = None if kind in ("Real", "Float64", "Float32") else bool if kind == "Boolean" and fmi3 else int
-        calls.append((positions, function, vrs, values, (count,) if fmi3 else (), convert,
-                      None if offsets == list(range(count)) else offsets))
+        args = (component, vrs, c_size_t(len(wholes)), values, *((c_size_t(count),) if fmi3 else ()))
+        calls.append((positions, args, function, values, convert, None if offsets == list(range(count)) else offsets))
     return calls
 
 
-def reader(slave, variables, fmi3):
+def reader(slave, variables, fmi3, failed):
     """A function of no arguments returning the current values of `variables` (model variables of numeric
-    types, Elements of arrays) as a list in their order: one FMI call per type."""
-    component = slave.component
+    types, Elements of arrays) as a list in their order: one FMI call per type. failed(status) is called (and
+    raises) when a call returns a status worse than warning."""
     calls = _calls(slave, variables, fmi3, "Get")
-    if len(calls) == 1 and calls[0][6] is None:   # the common case: no reordering
-        _, get, vrs, values, extra, _, _ = calls[0]
-        n = len(vrs)
+    if len(calls) == 1 and calls[0][5] is None:   # the common case: no reordering
+        _, args, get, values, _, _ = calls[0]
 
         def read_one_type():
-            get(component, vrs, n, values, *extra)
+            status = get(*args)
+            if status > WARNING:
+                failed(status)
             return values[:]
         return read_one_type
     out = [0] * len(variables)
 
     def read():
-        for positions, get, vrs, values, extra, _, offsets in calls:
-            get(component, vrs, len(vrs), values, *extra)
+        for positions, args, get, values, _, offsets in calls:
+            status = get(*args)
+            if status > WARNING:
+                failed(status)
             for i, v in zip(positions, values if offsets is None else [values[o] for o in offsets]):
                 out[i] = v
         return list(out)
     return read
 
 
-def writer(slave, variables, fmi3, held=None):
+def writer(slave, variables, fmi3, failed, held=None):
     """A function taking a sequence of numbers for `variables` (in their order) and setting them: one FMI
-    call per type, Integers and Booleans converted to their C types. An array's elements that are not among
-    `variables` keep the values `held` gives ({value reference: list of the array's values})."""
-    component = slave.component
+    call per type, Integers and Booleans converted to their C types; failed as for reader. An array's
+    elements that are not among `variables` keep the values `held` gives ({value reference: list of the
+    array's values})."""
     calls = _calls(slave, variables, fmi3, "Set")
-    if len(calls) == 1 and calls[0][5] is None and calls[0][6] is None:   # all Real, in order
-        _, put, vrs, values, extra, _, _ = calls[0]
-        n = len(vrs)
+    if len(calls) == 1 and calls[0][4] is None and calls[0][5] is None:   # all Real, in order
+        _, args, put, values, _, _ = calls[0]
 
         def write_reals(new):
             values[:] = new
-            put(component, vrs, n, values, *extra)
+            status = put(*args)
+            if status > WARNING:
+                failed(status)
         return write_reals
-    for positions, _, _, values, _, _, offsets in calls:   # the array elements no position writes
+    for positions, _, _, values, _, offsets in calls:   # the array elements no position writes
         if offsets is not None:
             wholes = _layout(variables, positions)[0]
             values[:] = [v for w in wholes for v in (held or {}).get(w.valueReference, [0] * size(w))]
 
     def write(new):
-        for positions, put, vrs, values, extra, convert, offsets in calls:
+        for positions, args, put, values, convert, offsets in calls:
             if offsets is None:
                 values[:] = [new[i] if convert is None else convert(new[i]) for i in positions]
             else:
                 for i, o in zip(positions, offsets):
                     values[o] = new[i] if convert is None else convert(new[i])
-            put(component, vrs, len(vrs), values, *extra)
+            status = put(*args)
+            if status > WARNING:
+                failed(status)
     return write

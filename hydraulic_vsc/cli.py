@@ -152,7 +152,8 @@ def cmd_sweep(args):
         rows, table = sweep.run(scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
                                 seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=progress,
                                 executor=client.get_executor() if client else None, resume=args.resume, keep_rows=False,
-                                isolate=args.isolate, timeout=args.timeout, **solver(args))
+                                isolate=args.isolate, timeout=args.timeout, reuse=args.reuse,
+                                say=lambda text: print(f"hydraulic-vsc: {text}", file=sys.stderr), **solver(args))
     finally:
         if client:
             client.close()

@@ -216,6 +216,10 @@ def _sweep(sub):
     w.add_argument("--stop-time", type=_number, help="stop time in s of every run (default: the scenario's)")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
+    w.add_argument("--reuse", choices=("project", "all", "none"), default="project",
+                   help="reset FMU instances between a worker's runs instead of making new ones: the project's "
+                        "FMUs (default), all (another tool's FMUs too, if a run after a reset equals a fresh "
+                        "run on the sweep's first point), none")
     _isolation_options(w)
     _solver_options(w)
 

@@ -325,6 +325,16 @@ class CoSimulation:
             for fmu in self.fmus.values():
                 fmu.free()
 
+    def keep_instances(self, instances):
+        """Keep the instances of these FMUs after each run and reset them for the next (FMU.reuse)."""
+        for name in instances:
+            self.fmus[name].reuse = True
+
+    def close(self):
+        """Free every instance, the kept ones too."""
+        for fmu in self.fmus.values():
+            fmu.close()
+
     def users_later(self, order):
         """For each instance in `order`: whether every FMU that takes its outputs comes after it."""
         position = {inst: i for i, inst in enumerate(order)}

@@ -114,6 +114,8 @@ class FMU:
         self.declared_feedthrough = None   # None: as ModelStructure says; False: no output on an input; True: all
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
+        self.reuse = False    # free() keeps the instance, terminated, and the next instantiate() resets it
+        self._parked = False  # the instance is kept, terminated, for reset
         self._failed = False  # after Error or Fatal, FMI allows only freeInstance
         self._unzipped = None
         self._imports = None   # what pythonfmu_hygiene.left returned, until free
@@ -176,10 +178,13 @@ class FMU:
     def instantiate(self, start_time, stop_time, tolerance=None):
         """Instantiate and set up the experiment; tolerance: the relative tolerance for setupExperiment
         (FMI 3.0: enterInitializationMode), None for the model description's DefaultExperiment one."""
-        self._unzipped = _extracted(self.path, self.md)
-        _INSTANCES[self.instance] = self
         self._start, self._stop = start_time, stop_time
         self._tolerance = tolerance if tolerance is not None else self.default_tolerance
+        if self._parked:
+            self._reset()
+            return
+        self._unzipped = _extracted(self.path, self.md)
+        _INSTANCES[self.instance] = self
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
         token = imports.entering(self._unzipped)
@@ -202,6 +207,15 @@ class FMU:
         if not self.fmi3:
             self.call("setupExperiment", tolerance=self._tolerance, startTime=start_time, stopTime=stop_time,
                       time=start_time)
+
+    def _reset(self):
+        """The kept instance back to the state instantiate leaves (fmi2Reset, fmi3Reset), set up for the run."""
+        self._parked = False
+        _INSTANCES[self.instance] = self
+        self.call("reset", time=self._start)
+        if not self.fmi3:
+            self.call("setupExperiment", tolerance=self._tolerance, startTime=self._start, stopTime=self._stop,
+                      time=self._start)
 
     def enter_initialization(self):
         if self.fmi3:
@@ -339,13 +353,22 @@ class FMU:
         return guarded
 
     def free(self):
-        """Terminate (unless the FMU failed) and free the instance; always safe to call."""
-        if self._slave is not None:
+        """Terminate (unless the FMU failed) and free the instance; always safe to call. With `reuse` (and the
+        FMU not failed), the terminated instance is kept for the next instantiate to reset."""
+        if self._parked:
+            if self.reuse:
+                return
+            self._parked = False
+        elif self._slave is not None:
             try:
                 if not self._failed:
                     self._slave.terminate()
+                    if self.reuse:
+                        self._parked = True
+                        return
             except Exception:
                 pass  # terminate after an error may fail too; freeing is what matters
+        if self._slave is not None:
             try:
                 self._slave.freeInstance()
             finally:
@@ -355,3 +378,8 @@ class FMU:
         imports.released(self._imports)
         self._imports = None
         self._unzipped = None   # the folder stays for the next instance of this FMU (see _extracted)
+
+    def close(self):
+        """Free the instance, a kept one too."""
+        self.reuse = False
+        self.free()

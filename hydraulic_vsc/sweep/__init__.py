@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .. import api
 from ..master import CosimError, Interrupted, RunFailed
+from ..reuse import reusable
 from . import execution
 from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
 from .table import (NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
@@ -28,7 +29,7 @@ from .table import (NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, re
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
         window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
         isolate=False, timeout=None, feedthrough=None, tolerance=None, dask=None, keep_rows=True,
-        writer=ResultWriter):
+        writer=ResultWriter, reuse="project", say=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
@@ -40,6 +41,9 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     feedthrough, tolerance: as for api.run.
     keep_rows: False returns only the rows not ok (a large sweep's rows are in the table; see tally).
     writer: the class that writes the runs and the table (table.ResultWriter's interface).
+    reuse: "project" (default) resets the project's FMUs' instances between a worker's runs (fmi2Reset) instead
+    of making new ones, "all" the other FMUs' too once a check finds a run after a reset equal to a fresh one
+    (hydraulic_vsc.reuse), "none" makes every instance anew; say(message) tells of a check that failed.
     """
     sc = api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
@@ -54,8 +58,11 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
     kept = done_before(out_dir, points) if resume else {}
     isolation = dict(isolate=isolate, timeout=timeout)
-    tasks = ((i, sc, parameters, point, fmus, window, isolation) for i, point in enumerate(points) if i not in kept)
     todo = len(points) - len(kept)
+    first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
+    instances = reusable(sc, swap, fmus, parameters, first, reuse, isolate or timeout is not None, say)
+    tasks = ((i, sc, parameters, point, fmus, window, isolation, instances) for i, point in enumerate(points)
+             if i not in kept)
     if dask is not None:
         from . import remote
         backend = remote.Dask(dask, sc, fmus)

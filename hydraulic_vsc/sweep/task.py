@@ -16,17 +16,26 @@ from .table import NOT_RUN, run_status, succeeded
 _SYSTEM = {}   # this worker's system, by what defines it: its FMUs opened once, for all the sweep's runs
 
 
-def _system(scenario, fmus, isolation):
+def forget_system():
+    """Drop this worker's system, freeing the instances it keeps for reset."""
+    for system in _SYSTEM.values():
+        system.close()
+    _SYSTEM.clear()
+
+
+def _system(scenario, fmus, isolation, reuse=frozenset()):
     """The CoSimulation of the sweep's system in this worker: made at its first run, then reused, so a run
     neither rereads the model descriptions nor checks the connections again (the FMUs stay unzipped too,
-    see master.fmu). A changed FMU file (its content's digest, not its time stamp: a copy keeps the time) or
-    another system makes a new one."""
+    see master.fmu), and the instances of `reuse` are reset for the next run instead of made anew
+    (hydraulic_vsc.reuse). A changed FMU file (its content's digest, not its time stamp: a copy keeps the
+    time) or another system makes a new one."""
     key = pickle.dumps((sorted((k, str(v), digest(v)) for k, v in fmus.items()), scenario.connections,
                         scenario.signals, str(scenario.folder), scenario.names, scenario.events,
-                        scenario.feedthrough, scenario.inputs, isolation))
+                        scenario.feedthrough, scenario.inputs, isolation, sorted(reuse)))
     if key not in _SYSTEM:
-        _SYSTEM.clear()
+        forget_system()
         _SYSTEM[key] = api.system_of(scenario, fmus, **isolation)
+        _SYSTEM[key].keep_instances(reuse)
     system = _SYSTEM[key]
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
@@ -36,29 +45,29 @@ def _system(scenario, fmus, isolation):
 def run_point(task):
     """(table row, Results to write or None) of one grid point. A run stopped by a stop request (Ctrl-C,
     SIGTERM) is recorded as not run, without its rows."""
-    index, scenario, parameters, point, fmus, window, isolation = task
+    index, scenario, parameters, point, fmus, window, isolation, reuse = task
     settings, options = split_point(point)
     row = {"run": index, **point, "status": "ok", "error": ""}
     results = None
     try:
-        system = _system(scenario, fmus, isolation)
+        system = _system(scenario, fmus, isolation, reuse)
         system.parameters = system.checked({**parameters, **settings})
         results = api.run_system(system, scenario, options.get("step"), options.get("stop_time"),
                                  options.get("coupling"))
     except Interrupted:
-        _SYSTEM.clear()
+        forget_system()
         return {**row, "status": NOT_RUN, "error": "interrupted"}, None
     except RunFailed as e:
         results, row["status"], row["error"] = e.results, "failed", str(e)
     except CosimError as e:
         row["status"], row["error"] = "failed", str(e)
     except BaseException:   # a surprise (a bug, an OSError): no system is kept after it
-        _SYSTEM.clear()
+        forget_system()
         raise
     else:
         row["status"] = run_status(results)
     if not succeeded(row["status"]):
-        _SYSTEM.clear()   # a failed FMU starts the next run afresh
+        forget_system()   # a failed FMU starts the next run afresh
     if succeeded(row["status"]) and metrics.applies(results):   # a system of other FMUs has no metrics
         try:
             row.update(metrics.of_results(results, window))

@@ -142,6 +142,9 @@ def cmd_sweep(args):
     scenario = experiment(args)
     cleared = earlier_sweep(args.out_dir, args.resume, args.overwrite)
     build_first(scenario, args)
+    keep = store.Keep(args.keep, args.format or "parquet", args.precision)
+    if args.plot:
+        keep = keep.with_signals(sweep.PLOT_SIGNALS)
     client = dask_client(args.dask) if args.dask else None
     bar, ran = _progress(), [0]   # ran: the runs this sweep made (--resume keeps the others)
 
@@ -152,7 +155,7 @@ def cmd_sweep(args):
         rows, table = sweep.run(scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
                                 seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=progress,
                                 executor=client.get_executor() if client else None, resume=args.resume, keep_rows=False,
-                                isolate=args.isolate, timeout=args.timeout, reuse=args.reuse,
+                                isolate=args.isolate, timeout=args.timeout, reuse=args.reuse, keep=keep,
                                 say=lambda text: print(f"hydraulic-vsc: {text}", file=sys.stderr), **solver(args))
     finally:
         if client:
@@ -209,7 +212,7 @@ def cmd_plot(args):
     from . import sweep
     from .analysis import plots
     inputs = [Path(p) for p in args.inputs]
-    if len(inputs) == 1 and (inputs[0].is_dir() or inputs[0].name == sweep.TABLE):
+    if len(inputs) == 1 and (inputs[0].is_dir() or inputs[0].name in (sweep.TABLE, sweep.COLUMNAR)):
         table = inputs[0] / sweep.TABLE if inputs[0].is_dir() else inputs[0]
         print(f"wrote {sweep.plot(table, args.out, args.title)}")
         return

@@ -193,7 +193,7 @@ def _run(sub):
 
 def _format_options(p, text):
     from .store import FORMATS, PRECISIONS
-    p.add_argument("--format", choices=FORMATS, help=text)
+    p.add_argument("--format", choices=FORMATS, help=text)   # default: run csv, sweep parquet
     p.add_argument("--precision", choices=PRECISIONS, default="float64",
                    help="the signals' precision in Parquet files (default float64; time stays float64)")
 
@@ -216,6 +216,10 @@ def _sweep(sub):
     w.add_argument("--stop-time", type=_number, help="stop time in s of every run (default: the scenario's)")
     w.add_argument("--workers", type=_count, help="worker processes (default: all cores)")
     w.add_argument("--plot", metavar="FILE.png", help="draw F and sigma against time for every run")
+    w.add_argument("--keep", default="row", metavar="row|all|SIGNAL,...",
+                   help="what each run keeps besides its table row: row (default: nothing more), all (every "
+                        "signal), or the signals named, e.g. plant.F,controller.sigma")
+    _format_options(w, "the runs' result files: parquet (default) or csv (every signal, float64)")
     w.add_argument("--reuse", choices=("project", "all", "none"), default="project",
                    help="reset FMU instances between a worker's runs instead of making new ones: the project's "
                         "FMUs (default), all (another tool's FMUs too, if a run after a reset equals a fresh "

@@ -64,7 +64,7 @@ def run_table(results, precision="float64", columns=None, run=-1):
     arrays = [pa.array(np.full(n, run, dtype=np.int64)), pa.array(np.asarray(results.time, dtype=np.float64))]
     arrays += [pa.array(np.asarray(results.columns[c], dtype=precision), type=kind) for c in names]
     meta = {"units": {c: results.units.get(c) for c in names}, "complete": bool(results.complete),
-            "error": results.error}
+            "error": results.error, "stopped": results.stopped}
     schema = pa.schema([("run", pa.int64()), ("time", pa.float64())] + [(c, kind) for c in names],
                        metadata={_META: json.dumps(meta).encode()})
     return pa.Table.from_arrays(arrays, schema=schema)
@@ -102,8 +102,9 @@ def read_run(path):
         raise CosimError(f"{path} is not a result file of this tool (run, time, then INSTANCE.VARIABLE columns)")
     meta = json.loads(raw)
     columns = {c: table.column(c).to_numpy().astype(np.float64) for c in table.column_names[2:]}
+    stopped = meta.get("stopped")
     return Results(table.column("time").to_numpy(), columns, meta["complete"], meta["error"],
-                   units=meta["units"])
+                   units=meta["units"], stopped=tuple(stopped) if stopped else None)
 
 
 def read_results(path):
@@ -178,3 +179,76 @@ def read_sweep(out_dir, columns=None, runs=None, table="table.parquet"):
         return dataset.to_table(columns=names)
     except (OSError, pa.ArrowException) as e:
         raise CosimError(f"cannot read the runs of {out_dir}: {' '.join(str(e).split())}") from None
+
+
+ALL = "all"
+ROW = "row"
+
+
+class Keep:
+    """What a sweep keeps of each run besides its table row: nothing (`row`, the default), some signals, or
+    every recorded column (`all`), as Parquet at a precision, or as CSV (every column, float64: the format of
+    `run`'s result files).
+
+    The row alone is the default: a Monte Carlo study's answer is its table of metrics, about 0.5 kB a run,
+    where a run's signals are 0.2-0.7 MB of CSV (10^6 runs: 0.5 GB against 700 GB); the signals a user
+    wants to look at are asked for by name."""
+
+    def __init__(self, signals=ROW, format="parquet", precision="float64"):
+        if format not in FORMATS:
+            raise CosimError(f"format must be one of {', '.join(FORMATS)} (got {format!r})")
+        if precision not in PRECISIONS:
+            raise CosimError(f"precision must be one of {', '.join(PRECISIONS)} (got {precision!r})")
+        if isinstance(signals, str) and signals not in (ROW, ALL):
+            signals = [s.strip() for s in signals.split(",")]
+        if not isinstance(signals, str):
+            signals = tuple(signals)
+            if not signals or not all(isinstance(s, str) and "." in s for s in signals):
+                raise CosimError(f"keep: give row, all, or signals as INSTANCE.NAME,... (got {signals!r})")
+        if format == "csv" and signals not in (ALL, ROW):
+            raise CosimError("CSV result files hold every signal: keep all with format csv, or use parquet")
+        if format == "csv" and precision != "float64":
+            raise CosimError("precision applies to Parquet result files")
+        self.signals, self.format, self.precision = signals, format, precision
+
+    def with_signals(self, names):
+        """This Keep with `names` kept too (nothing changes if it keeps all)."""
+        if self.signals == ALL:
+            return self
+        if self.format == "csv":
+            return Keep(ALL, self.format, self.precision)
+        have = () if self.signals == ROW else self.signals
+        return Keep(tuple(dict.fromkeys([*have, *names])), self.format, self.precision)
+
+    @property
+    def files(self):
+        """Whether each run gets a result file."""
+        return self.signals != ROW
+
+    @property
+    def suffix(self):
+        return SUFFIX if self.format == "parquet" else ".csv"
+
+    def select(self, results):
+        """What is kept of a run's results (Results of the kept columns), or None: the row only, or a run
+        that stopped before its first row. A sweep's worker sends only this to the sweep's process."""
+        if not self.files or results is None or not len(results.time):
+            return None
+        names = list(results.columns) if self.signals == ALL else [c for c in self.signals if c in results.columns]
+        return Results(results.time, {c: results.columns[c] for c in names}, results.complete, results.error,
+                       units={c: results.units.get(c) for c in names}, stopped=results.stopped)
+
+    def write(self, results, path, run):
+        """Write what is kept of a run to `path` (its name without suffix); the file's path, or None if
+        nothing is kept."""
+        kept = self.select(results)
+        if kept is None:
+            return None
+        path = Path(f"{path}{self.suffix}")
+        if self.format == "csv":
+            from . import api
+            return api.write_csv(kept, path)
+        return write_run(kept, path, self.precision, run=run)
+
+    def __repr__(self):
+        return f"Keep({self.signals!r}, {self.format!r}, {self.precision!r})"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from hydraulic_vsc import api, yardstick
+from hydraulic_vsc import api, store, yardstick
 from hydraulic_vsc.master import CoSimulation, CosimError
 
 HERE = Path(__file__).parent
@@ -275,10 +275,11 @@ def test_a_sweep_runs_each_point_as_api_run_does(c_fmus, tmp_path):
     table = tmp_path / "Typed_in.csv"
     table.write_text(TABLE)
     sc = api.fmu_scenario(c_fmus["Typed"], table)
-    rows, _ = sweep.run(sc, vary={"Typed.scale": ["2", "3"]}, out_dir=tmp_path / "s", workers=1, tolerance=1e-3)
+    rows, _ = sweep.run(sc, vary={"Typed.scale": ["2", "3"]}, out_dir=tmp_path / "s", workers=1, tolerance=1e-3,
+                        keep=store.Keep(store.ALL))
     assert [r["status"] for r in rows] == ["ok", "ok"]
     for row, scale in zip(rows, (2.0, 3.0)):
-        swept = api.read_csv(tmp_path / "s" / row["file"])
+        swept = store.read_results(tmp_path / "s" / row["file"])
         direct = api.run(sc, set={"Typed.scale": scale}, tolerance=1e-3)
         assert swept["Typed.tolerance"][-1] == 1e-3 and np.ptp(direct["Typed.r_sum"]) > 0
         for name in direct.names():

@@ -168,7 +168,7 @@ def test_isolated_run_equals_in_process_run_bit_for_bit(fmu_dir):
 
 def test_a_sweep_with_isolate_records_the_segfault_and_goes_on(tmp_path, faulty):
     done = cli("sweep", str(scenario(tmp_path, faulty, 0)), "--vary", "f.mode=0,4,0", "--isolate", "--workers", "1",
-               "--out-dir", "sw", cwd=tmp_path)
+               "--out-dir", "sw", "--keep", "all", "--format", "csv", cwd=tmp_path)
     assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
     import csv
     with open(tmp_path / "sw" / "table.csv") as f:

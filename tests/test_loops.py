@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydraulic_vsc import api, yardstick
+from hydraulic_vsc import api, store, yardstick
 from hydraulic_vsc.master import CoSimulation, RunFailed
 
 HERE = Path(__file__).parent
@@ -147,10 +147,10 @@ def test_a_sweep_takes_the_feedthrough_and_tolerance(silent_plant, fmu_dir, tmp_
     sc.signals, sc.stop_time = STEP, 0.2
     rows, _ = sweep.run(sc, vary={"controller.K_sigma": [2000.0, 3000.0]}, swap={"plant": str(silent_plant)},
                         build_dir=fmu_dir, out_dir=tmp_path / "s", workers=1, feedthrough={"plant": "none"},
-                        tolerance=1e-6)
+                        tolerance=1e-6, keep=store.Keep(["plant.F"]))
     assert [r["status"] for r in rows] == ["ok", "ok"]
     direct = api.run(sc, set={"controller.K_sigma": 3000.0}, build_dir=fmu_dir)
-    assert np.array_equal(api.read_csv(tmp_path / "s" / rows[1]["file"])["plant.F"], direct["plant.F"])
+    assert np.array_equal(store.read_results(tmp_path / "s" / rows[1]["file"])["plant.F"], direct["plant.F"])
 
 
 @pytest.fixture(scope="module")

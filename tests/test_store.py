@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc import api, store, sweep
+from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError, Results
 
 # values a float64 column must keep to the bit: signed zeros, subnormals, the extremes, a value that float32
@@ -71,15 +72,22 @@ def table_rows(n):
 
 
 def test_sweep_table_reads_back_as_the_csv_table(tmp_path):
-    rows, fields = table_rows(12), ["run", "plant.beta", "coupling", "plant.valve_dynamics", "status",
-                                    "overshoot_pct", "error", "file"]
-    from_csv = sweep.read_table(sweep.write_table(rows, ["plant.beta", "coupling", "plant.valve_dynamics"],
-                                                  tmp_path / "t.csv"))
-    from_parquet = store.read_table(store.write_table(rows, fields, tmp_path / "t.parquet"))
-    assert [list(r) for r in from_parquet] == [fields] * len(rows)
-    for a, b in zip(from_parquet, from_csv):
-        assert {k: str(v) for k, v in a.items()} == {k: str(b[k]) for k in a}
-        assert a["plant.beta"] == b["plant.beta"] and isinstance(a["run"], float)
+    rows, axes = table_rows(12), ["plant.beta", "coupling", "plant.valve_dynamics"]
+    writer = sweep.ResultWriter(tmp_path, axes)
+    for row in reversed(rows):   # in any order, as runs end
+        file = row.pop("file")
+        writer.add(row)
+        row["file"] = file
+    writer.close()
+    from_csv = sweep.read_table(tmp_path / "table.csv")
+    from_parquet = store.read_table(tmp_path / "table.parquet")
+    assert [list(r) for r in from_parquet] == [list(r) for r in from_csv]
+    assert from_parquet == from_csv
+    again = store.read_table(store.write_table(rows, list(from_csv[0]), tmp_path / "t.parquet"))
+    for a, b in zip(again, rows):
+        assert {k: str(v) for k, v in a.items()} == {k: str(b.get(k) or None) if b.get(k) in ("", None)
+                                                     else str(float(b[k]) if k == "run" else b[k]) for k in a}
+        assert a["plant.beta"] == b["plant.beta"]
 
 
 def test_read_sweep_in_one_call_by_run_and_by_column(tmp_path):
@@ -133,3 +141,85 @@ def test_cli_run_format_parquet_and_plot(tmp_path, fmu_dir):
     assert done.returncode == 0 and (tmp_path / "f.png").stat().st_size > 0, done.stderr
     done = cli("run", "--stop-time", "0.9", "--precision", "float32")
     assert done.returncode == 2 and "--format parquet" in done.stderr
+
+
+def short():
+    """Static valve, step at 0.1 s, 0.6 s long."""
+    sc = api.load_scenario()
+    sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
+    sc.parameters = {"plant.valve_dynamics": False}
+    sc.stop_time = 0.6
+    return sc
+
+
+GAINS = {"controller.K_sigma": [1500.0, 2500.0, 3000.0]}
+
+
+def test_sweep_keeps_the_row_some_signals_or_everything(tmp_path, fmu_dir):
+    rows, table = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "row", build_dir=fmu_dir, workers=1)
+    assert [r["file"] for r in rows] == ["", "", ""] and not any((tmp_path / "row" / "runs").iterdir())
+    assert store.read_table(tmp_path / "row" / "table.parquet") == sweep.read_table(table)
+    everything, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "all", build_dir=fmu_dir, workers=1,
+                              keep=store.Keep(store.ALL))
+    some, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "some", build_dir=fmu_dir, workers=1,
+                        keep=store.Keep("plant.F,controller.sigma"))
+    small, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "f32", build_dir=fmu_dir, workers=1,
+                         keep=store.Keep(store.ALL, precision="float32"))
+    for a, b, c, r in zip(everything, some, small, rows):
+        assert {k: a[k] for k in metrics.NAMES} == {k: r[k] for k in metrics.NAMES}   # the same runs
+        whole = store.read_results(tmp_path / "all" / a["file"])
+        direct = api.run(short(), set={"controller.K_sigma": a["controller.K_sigma"]}, build_dir=fmu_dir)
+        assert whole.names() == direct.names()
+        assert all(np.array_equal(bits(whole[n]), bits(direct[n])) for n in direct.names())
+        part = store.read_results(tmp_path / "some" / b["file"])
+        assert part.names() == ["time", "plant.F", "controller.sigma"]
+        assert np.array_equal(bits(part["controller.sigma"]), bits(direct["controller.sigma"]))
+        f32 = store.read_results(tmp_path / "f32" / c["file"])
+        assert np.array_equal(f32["plant.F"], direct["plant.F"].astype(np.float32).astype(np.float64))
+    got = store.read_sweep(tmp_path / "all", columns=["plant.F"], runs=[2])
+    assert np.array_equal(bits(got.column("plant.F").to_numpy()),
+                          bits(store.read_results(tmp_path / "all" / everything[2]["file"])["plant.F"]))
+    with pytest.raises(CosimError, match="records no plant.G"):
+        sweep.run(short(), vary=GAINS, out_dir=tmp_path / "bad", build_dir=fmu_dir, keep=store.Keep("plant.G"))
+
+
+def test_resume_reads_the_parquet_table(tmp_path, fmu_dir):
+    first, _ = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 2500.0]}, out_dir=tmp_path, build_dir=fmu_dir,
+                         workers=1, keep=store.Keep(["plant.F"]))
+    (tmp_path / "table.csv").unlink()   # only the Parquet table is left
+    ran = []
+    rows, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+                        keep=store.Keep(["plant.F"]), progress=lambda done, total, row: ran.append(row["run"]))
+    assert ran == [2] and [r["file"] for r in rows[:2]] == [r["file"] for r in first]
+    assert rows[1]["reaching_time_s"] == first[1]["reaching_time_s"]
+    # a sweep that now keeps everything reruns the runs whose files do not hold it
+    ran.clear()
+    sweep.run(short(), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+              keep=store.Keep(store.ALL, format="csv"), progress=lambda done, total, row: ran.append(row["run"]))
+    assert sorted(ran) == [0, 1, 2]
+
+
+def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
+    import json
+    sc = dict(fmus={"plant": "HydraulicActuator", "controller": "VSCForceController"},
+              connections=[["plant.F", "controller.F"], ["plant.v", "controller.v"], ["plant.p_i", "controller.p_i"],
+                           ["plant.p_o", "controller.p_o"], ["controller.u", "plant.u"]],
+              signals={"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}},
+              parameters={"plant.valve_dynamics": False}, stop_time=0.6, sweep={"controller.K_sigma": [1500, 3000]})
+    (tmp_path / "s.json").write_text(json.dumps(sc))
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
+                              cwd=tmp_path, timeout=300)
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "row")
+    assert done.returncode == 0, done.stderr
+    done = cli("plot", "row", "--out", "row.png")
+    assert done.returncode == 2 and "kept no run's signals" in done.stderr and "Traceback" not in done.stderr
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "p", "--plot", "p.png", "--precision",
+               "float32")
+    assert done.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, done.stderr
+    assert store.read_run(tmp_path / "p" / "runs" / "run-000.parquet").names() == ["time", *sweep.PLOT_SIGNALS]
+    done = cli("plot", "p/table.parquet", "--out", "again.png")
+    assert done.returncode == 0, done.stderr
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--keep", "plant.G")
+    assert done.returncode == 2 and "records no plant.G" in done.stderr and len(done.stderr.splitlines()) == 1

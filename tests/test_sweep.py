@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from hydraulic_vsc import api, sweep
+from hydraulic_vsc import api, store, sweep
 from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError
 
@@ -55,7 +55,7 @@ def test_workers_give_the_runs_of_a_plain_api_call(tmp_path, fmu_dir):
     vary = {"controller.K_sigma": [1500.0, 3000.0], "coupling": ["gauss-seidel", "jacobi"]}
     seen = []
     rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path, build_dir=fmu_dir, workers=2,
-                            progress=lambda done, total, row: seen.append((done, total)))
+                            keep=store.Keep("all", "csv"), progress=lambda done, total, row: seen.append((done, total)))
     assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
     assert [r["run"] for r in rows] == [0, 1, 2, 3] and all(r["status"] == "ok" for r in rows)
     back = sweep.read_table(table)
@@ -192,23 +192,23 @@ def test_a_sweep_runs_on_a_dask_cluster(tmp_path, fmu_dir):
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     with cluster, distributed.Client(cluster) as client:
         rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path / "dask", build_dir=fmu_dir,
-                                executor=client.get_executor())
+                                executor=client.get_executor(), keep=store.Keep(store.ALL))
     assert [r["status"] for r in rows] == ["ok", "ok"]
     for a, b in zip(local, rows):
         assert {k: a[k] for k in metrics.NAMES} == {k: b[k] for k in metrics.NAMES}
-    assert (tmp_path / "dask" / "runs" / "run-001.csv").is_file()
+    assert (tmp_path / "dask" / "runs" / "run-001.parquet").is_file()
 
 
 def test_runs_do_not_depend_on_their_order(tmp_path, fmu_dir):
     """In one process the FMUs are unzipped once and instantiated afresh for every run: the same settings
     give the same numbers whichever runs came before."""
     forward, _ = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 3000.0]}, out_dir=tmp_path / "f",
-                           build_dir=fmu_dir, workers=1)
+                           build_dir=fmu_dir, workers=1, keep=store.Keep(["plant.F"]))
     backward, _ = sweep.run(short(), vary={"controller.K_sigma": [3000.0, 1500.0]}, out_dir=tmp_path / "b",
-                            build_dir=fmu_dir, workers=1)
+                            build_dir=fmu_dir, workers=1, keep=store.Keep(["plant.F"]))
     for a, b in zip(forward, reversed(backward)):
-        assert np.array_equal(api.read_csv(tmp_path / "f" / a["file"])["plant.F"],
-                              api.read_csv(tmp_path / "b" / b["file"])["plant.F"])
+        assert np.array_equal(store.read_results(tmp_path / "f" / a["file"])["plant.F"],
+                              store.read_results(tmp_path / "b" / b["file"])["plant.F"])
 
 
 def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):
@@ -220,11 +220,11 @@ def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):
 def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
     vary = {"controller.K_sigma": [1500.0, 2000.0, 3000.0]}
     first, table = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 2000.0]}, out_dir=tmp_path,
-                             build_dir=fmu_dir, workers=1)
+                             build_dir=fmu_dir, workers=1, keep=store.Keep(store.ALL))
     stamp = (tmp_path / first[0]["file"]).stat().st_mtime_ns
     ran = []
     rows, _ = sweep.run(short(), vary=vary, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
-                        progress=lambda done, total, row: ran.append((done, total)))
+                        progress=lambda done, total, row: ran.append((done, total)), keep=store.Keep(store.ALL))
     assert ran == [(3, 3)]   # only the missing third run
     assert (tmp_path / first[0]["file"]).stat().st_mtime_ns == stamp
     assert [r["controller.K_sigma"] for r in rows] == [1500.0, 2000.0, 3000.0]

@@ -285,7 +285,7 @@ def fault_run(run, name, sc, onset, point, rig):
     model = "rig" if rig else "design"
     rows, path = sweep.run(dataclasses.replace(sc, sweep=[{**point, "plant.valve_dynamics": rig}]), workers=1,
                            build_dir=run.build_dir, out_dir=Path(run.build_dir) / "report" / "beyond-faults" / model
-                           / name)
+                           / name, keep=store.Keep(store.ALL))
     return rows[0], after(path.parent / rows[0]["file"], onset)
 
 

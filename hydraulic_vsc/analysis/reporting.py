@@ -51,7 +51,7 @@ class Runner:
             self.say(f"{name}: {sc.description}")
             out = Path(self.build_dir) / "report" / name
             rows, path = sweep.run(sc, out_dir=out, workers=self.workers, build_dir=self.build_dir,
-                                   progress=self.progress)
+                                   progress=self.progress, keep=store.Keep(store.ALL))
             self.done[name] = (sc, rows, path)
         return self.done[name]
 

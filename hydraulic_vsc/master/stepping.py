@@ -307,7 +307,7 @@ def _initialize(system, ports, coupling, index, values, t0):
             inputs=[index[f"{inst}.{x}"] for x in driven], sources=sources,
             write=fmu.writer(driven) if driven else None,
             outputs=outputs, read=fmu.reader(outs) if outs else None,
-            feeds=coupling == "gauss-seidel" and any(fmu.feedthrough()[o] for o in outs),
+            feeds=coupling == "gauss-seidel" and any(map(fmu.feedthrough().get, outs)),
             step=fmu.stepper()))
     return plan
 

@@ -3,8 +3,9 @@ settings and metrics.
 
 The grid is the product of the scenario's "sweep" axes (or its list of points) and the axes given here,
 which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run
-options "step", "stop_time", "coupling". Each run's results go to RUNS/run-NNN.csv; the table (one row a
-run: its settings, status, metrics, error) to table.csv, written as the runs end. A run that fails is
+options "step", "stop_time", "coupling". The table (one row a run: its settings, status, metrics, error,
+result file) goes to table.csv, written as the runs end, and table.parquet; what a run keeps besides its row
+(nothing by default; some signals; everything) to RUNS/run-NNN.parquet (or .csv). A run that fails is
 recorded as failed with its error, and the others go on.
 
 Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
@@ -17,19 +18,19 @@ import os
 from collections import Counter
 from pathlib import Path
 
-from .. import api
+from .. import api, store
 from ..master import CosimError, Interrupted, RunFailed
 from ..reuse import reusable
 from . import execution
 from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
-from .table import (NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
+from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
                     run_status, succeeded)
 
 
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
         window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
         isolate=False, timeout=None, feedthrough=None, tolerance=None, dask=None, keep_rows=True,
-        writer=ResultWriter, reuse="project", say=None):
+        writer=ResultWriter, reuse="project", say=None, keep=None):
     """Run the grid; return (rows, path of the table). progress(done, total, row) is called after each run.
 
     workers: processes (default: all cores, at most one per run); 1 runs in this process.
@@ -44,24 +45,28 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     reuse: "project" (default) resets the project's FMUs' instances between a worker's runs (fmi2Reset) instead
     of making new ones, "all" the other FMUs' too once a check finds a run after a reset equal to a fresh one
     (hydraulic_vsc.reuse), "none" makes every instance anew; say(message) tells of a check that failed.
+    keep: what each run keeps besides its table row, in which format (store.Keep; default the row only); the
+    table is written as table.csv (as the runs end) and table.parquet (when the sweep ends).
     """
+    keep = keep or store.Keep()
     sc = api.load_scenario(scenario)
     points = grid(sc, vary, sample, seed)
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = api.adjusted(sc, names, scale, feedthrough, tolerance)
     parameters = {**sc.parameters, **(set or {})}
     check_points(sc, fmus, parameters, points)
+    check_signals(sc, fmus, keep)
     out_dir = Path(out_dir)
     try:
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
-    kept = done_before(out_dir, points) if resume else {}
+    kept = done_before(out_dir, points, keep) if resume else {}
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
     instances = reusable(sc, swap, fmus, parameters, first, reuse, isolate or timeout is not None, say)
-    tasks = ((i, sc, parameters, point, fmus, window, isolation, instances) for i, point in enumerate(points)
+    tasks = ((i, sc, parameters, point, fmus, window, isolation, instances, keep) for i, point in enumerate(points)
              if i not in kept)
     if dask is not None:
         from . import remote
@@ -83,7 +88,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         if progress:
             progress(ended[0], total, row)
 
-    out = writer(out_dir, list(points[0]), kept)
+    out = writer(out_dir, list(points[0]), kept, keep)
     try:
         with execution.stop_signals():
             finished, died, stopped = execution.drive(tasks, backend, out, each)
@@ -111,15 +116,38 @@ def label(row, axes):
                      else f"{name.split('.')[-1]} = {row[name]}" for name in axes)
 
 
+PLOT_SIGNALS = ("plant.F", "controller.F_d")   # what plot draws: F, with F_d, and sigma = F - F_d
+
+
 def plot(table, path, title=""):
-    """F and sigma against time for every successful run of a sweep table."""
+    """F and sigma against time for every successful run of a sweep table (CSV or Parquet) that kept them."""
     from ..analysis import plots
     table = Path(table)
-    rows = read_table(table)
+    rows = store.read_table(table) if table.suffix == store.SUFFIX else read_table(table)
     if not rows or not {"status", "file"} <= set(rows[0]):
         raise CosimError(f"{table} is not a sweep table of this tool (columns run, ..., status, ..., file)")
     axes = axes_of(rows)
-    runs = [(label(r, axes), api.read_csv(table.parent / r["file"])) for r in rows if succeeded(r["status"])]
-    if not runs:
+    ok = [r for r in rows if succeeded(r["status"])]
+    if not ok:
         raise CosimError(f"{table}: no successful run to draw")
+    runs = [(label(r, axes), store.read_results(table.parent / r["file"])) for r in ok if r["file"]]
+    if not runs:
+        raise CosimError(f"{table}: the sweep kept no run's signals (sweep --keep {','.join(PLOT_SIGNALS)}, "
+                         f"or --plot when it runs)")
+    missing = [c for c in PLOT_SIGNALS if c not in runs[0][1].columns]
+    if missing:
+        raise CosimError(f"{table}: the runs kept no {', '.join(missing)} to draw")
     return plots.responses(runs, path, title)
+
+
+def check_signals(sc, fmus, keep):
+    """Fail in one line, before any run, on a kept signal that the system does not record."""
+    if keep.signals in (store.ROW, store.ALL):
+        return
+    from ..master.stepping import recorded
+    system = api.system_of(sc, fmus)
+    have = [f"{inst}.{x}" for inst, fmu in system.fmus.items() for c in ("input", "output")
+            for x in recorded(fmu, c)]
+    missing = [name for name in keep.signals if name not in have]
+    if missing:
+        raise CosimError(f"keep: the system records no {', '.join(missing)} (it records {', '.join(have)})")

@@ -10,10 +10,12 @@ format plugs in by overriding write_run (the run's columns) or the table's start
 import csv
 from pathlib import Path
 
+from .. import store
 from ..analysis import metrics
 from ..master import CosimError
 
 TABLE = "table.csv"
+COLUMNAR = "table.parquet"   # the same table as Parquet (hydraulic_vsc.store), written when the sweep ends
 RUNS = "runs"
 NOT_RUN = "not run"   # the status of a run that was interrupted: --resume runs it again
 
@@ -36,9 +38,11 @@ def fields(axes):
 class ResultWriter:
     """add(row, results) as each run ends, in any order; close() when the sweep ends, however it ends.
 
-    kept: {index: row} of runs an earlier table recorded as done (--resume), written again in their place."""
+    kept: {index: row} of runs an earlier table recorded as done (--resume), written again in their place.
+    keep: what each run keeps besides its row, and in which format (store.Keep; default the row only)."""
 
-    def __init__(self, out_dir, axes, kept=None):
+    def __init__(self, out_dir, axes, kept=None, keep=None):
+        self.keep = keep or store.Keep()
         self.out_dir = Path(out_dir)
         self.path = self.out_dir / TABLE
         self.fields = fields(axes)
@@ -50,11 +54,9 @@ class ResultWriter:
         self._drain()
 
     def write_run(self, index, results):
-        """The run's result file; returns its path relative to out_dir."""
-        from .. import api
-        name = f"{RUNS}/run-{index:03d}.csv"
-        api.write_csv(results, self.out_dir / name)
-        return name
+        """The run's result file, as kept; returns its path relative to out_dir ("" if nothing is kept)."""
+        written = self.keep.write(results, self.out_dir / RUNS / f"run-{index:03d}", index)
+        return "" if written is None else f"{RUNS}/{written.name}"
 
     def add(self, row, results=None):
         row["file"] = self.write_run(row["run"], results) if results is not None and len(results.time) else ""
@@ -71,6 +73,7 @@ class ResultWriter:
         for index in sorted(self.waiting):
             self.append(self.waiting.pop(index))
         self.finish()
+        store.write_table(read_table(self.path), self.fields, self.out_dir / COLUMNAR)
         return self.path
 
     def start(self):
@@ -114,22 +117,31 @@ def read_table(path):
         raise CosimError(f"cannot read sweep table {path}: {e.strerror}") from None
 
 
-def done_before(out_dir, points):
+def done_before(out_dir, points, keep=None):
     """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
-    same settings at the same index and its result file present (a row cut short by a killed client has
-    lost its file cell, so it runs again)."""
-    path = Path(out_dir) / TABLE
-    if not path.is_file():
+    same settings at the same index and, if this sweep keeps result files (keep), its file present in this
+    sweep's format (a row cut short by a killed client has lost its file cell, so it runs again). The
+    Parquet table is read unless the CSV table is newer (it grows as a sweep runs; the Parquet one is
+    written at the end)."""
+    keep = keep or store.Keep()
+    path, columnar = Path(out_dir) / TABLE, Path(out_dir) / COLUMNAR
+    if columnar.is_file() and (not path.is_file() or columnar.stat().st_mtime_ns >= path.stat().st_mtime_ns):
+        rows = store.read_table(columnar)
+    elif path.is_file():
+        rows = read_table(path)
+    else:
         return {}
     kept = {}
-    for row in read_table(path):
+    for row in rows:
         i = row.get("run")
         if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
             continue
         i, point = int(i), points[int(i)]
         same = all(_same_setting(row.get(k), v) for k, v in point.items())
-        if same and succeeded(row.get("status")) and row.get("file") and (Path(out_dir) / row["file"]).is_file():
-            kept[i] = {**row, "run": i, **point}
+        file = row.get("file")
+        present = bool(file) and str(file).endswith(keep.suffix) and (Path(out_dir) / file).is_file()
+        if same and succeeded(row.get("status")) and (present or (not keep.files and "file" in row)):
+            kept[i] = {**row, "run": i, **point, "file": file if present else ""}
     return kept
 
 

@@ -8,7 +8,7 @@ import pickle
 
 from .. import api
 from ..analysis import metrics
-from ..master import CosimError, Interrupted, Results, RunFailed
+from ..master import CosimError, Interrupted, RunFailed
 from ..master.unzip import digest
 from .points import split_point
 from .table import NOT_RUN, run_status, succeeded
@@ -45,7 +45,7 @@ def _system(scenario, fmus, isolation, reuse=frozenset()):
 def run_point(task):
     """(table row, Results to write or None) of one grid point. A run stopped by a stop request (Ctrl-C,
     SIGTERM) is recorded as not run, without its rows."""
-    index, scenario, parameters, point, fmus, window, isolation, reuse = task
+    index, scenario, parameters, point, fmus, window, isolation, reuse, keep = task
     settings, options = split_point(point)
     row = {"run": index, **point, "status": "ok", "error": ""}
     results = None
@@ -73,7 +73,4 @@ def run_point(task):
             row.update(metrics.of_results(results, window))
         except CosimError as e:
             row["status"], row["error"] = "no metrics", str(e)
-    if results is None or not len(results.time):
-        return row, None
-    return row, Results(results.time, results.columns, results.complete, results.error,   # what is written
-                        stopped=results.stopped)
+    return row, keep.select(results)   # what is written: no more than is kept travels back

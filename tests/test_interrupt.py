@@ -83,7 +83,7 @@ def check_table(out_dir):
 def interrupt(how, workers, tmp_path, fmu_dir):
     path = scenario_file(tmp_path)
     pid, fd = in_terminal(["sweep", str(path), "--build-dir", str(fmu_dir), "--workers", str(workers),
-                           "--out-dir", "s"], tmp_path)
+                           "--out-dir", "s", "--keep", "all"], tmp_path)
     started(tmp_path / "s" / "table.csv", fd)
     target, sig = how
     if target == "terminal":
@@ -119,7 +119,7 @@ def test_ctrl_c_in_a_terminal_then_resume_completes_the_table(tmp_path, fmu_dir)
     path, rows = interrupt(WAYS[0], 2, tmp_path, fmu_dir)
     kept = {r["run"]: (tmp_path / "s" / r["file"]).stat().st_mtime_ns for r in rows if r["status"] == "ok"}
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "sweep", str(path), "--build-dir",
-                           str(fmu_dir), "--workers", "2", "--out-dir", "s", "--resume"], cwd=tmp_path,
+                           str(fmu_dir), "--workers", "2", "--out-dir", "s", "--resume", "--keep", "all"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     rows = sweep.read_table(tmp_path / "s" / "table.csv")

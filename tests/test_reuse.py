@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydraulic_vsc import api, build, reuse, sweep, yardstick
+from hydraulic_vsc import api, build, reuse, store, sweep, yardstick
 from hydraulic_vsc.master import FMU, CoSimulation
 
 HERE = Path(__file__).parent
@@ -90,9 +90,9 @@ def accumulators(tmp_path_factory):
 
 def sweep_y(scenario, out, **options):
     said = []
-    rows, table = sweep.run(scenario, out_dir=out, workers=1, say=said.append, **options)
+    rows, table = sweep.run(scenario, out_dir=out, workers=1, say=said.append, keep=store.Keep(["acc.y"]), **options)
     assert [r["status"] for r in rows] == ["ok"] * 4
-    return [api.read_csv(table.parent / r["file"])["acc.y"] for r in rows], said
+    return [store.read_results(table.parent / r["file"])["acc.y"] for r in rows], said
 
 
 def test_incomplete_reset_is_caught_and_the_sweep_falls_back(accumulators, tmp_path, resets):

@@ -211,12 +211,12 @@ def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
     def cli(*args):
         return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
                               cwd=tmp_path, timeout=300)
-    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "row")
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "row", "--workers", "1")
     assert done.returncode == 0, done.stderr
     done = cli("plot", "row", "--out", "row.png")
     assert done.returncode == 2 and "kept no run's signals" in done.stderr and "Traceback" not in done.stderr
-    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "p", "--plot", "p.png", "--precision",
-               "float32")
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "p", "--plot", "p.png", "--workers", "1",
+               "--precision", "float32")
     assert done.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, done.stderr
     assert store.read_run(tmp_path / "p" / "runs" / "run-000.parquet").names() == ["time", *sweep.PLOT_SIGNALS]
     done = cli("plot", "p/table.parquet", "--out", "again.png")

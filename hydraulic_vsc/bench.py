@@ -14,7 +14,7 @@ import numpy as np
 from .controller import ControllerParameters, control
 from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
-from . import api, build as builder, endurance, yardstick
+from . import api, build as builder, endurance, studies, yardstick
 from .analysis import accuracy
 from .master import FMU, CoSimulation
 
@@ -173,8 +173,10 @@ def run(build_dir="build", runs=1000, progress=None):
     """Measure everything and return the report's lines; `runs`: the count of the endurance figures;
     progress(done, total, what comes next) before each stage and at the end."""
     builder.ensure_built(build_dir)
-    stage = _stages(progress, 11)
+    stage = _stages(progress, 12)
     m = measure(build_dir, runs, stage)
+    stage("large studies")
+    studies.measure(build_dir, m, runs)
     stage("integrator designs")
     lines = [f"hydraulic-vsc bench on {cpu()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}; the paper's step test: {SPAN:g} s at 3 ms", ""]
@@ -184,7 +186,7 @@ def run(build_dir="build", runs=1000, progress=None):
     for name, err, us in integrators():
         lines.append(f"  {name:<40} error {err:9.2e}   {us:6.1f} us per 3 ms step")
     stage("")
-    return lines + _table_lines(m)
+    return lines + _table_lines(m) + studies.lines(m, f"{cpu()}, {os.cpu_count()} cores")
 
 
 def _stages(progress, total):
@@ -211,6 +213,7 @@ def measure(build_dir, runs, stage=lambda what: None):
         c_plant = yardstick.build("HydraulicPlantC", tmp)
         stage("the stepping loop")
         m.loop, m.n, res = loop_per_step(build_dir)
+        m.commands = res["plant.u"][:-1]
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
         stage("FMI calls")
         m.calls = fmi_call_costs(build_dir)

@@ -67,10 +67,11 @@ def sweep_in_one_worker(count, build_dir, out_dir, stop_time=0.3):
     return _stats([b - a for a, b in zip(stamps, stamps[1:])], before, _state())
 
 
-def in_fresh_process(function, *args):
-    """Run one of this module's measurements (its name, its arguments: JSON values) in a fresh interpreter."""
-    code = ("import json, sys; from hydraulic_vsc import endurance; "
-            f"print(json.dumps(endurance.{function}(*json.loads(sys.argv[1]))))")
+def in_fresh_process(function, *args, module="endurance"):
+    """Run a measurement of this module (or of another hydraulic_vsc module: its name, its arguments: JSON
+    values) in a fresh interpreter."""
+    code = (f"import json, sys; from hydraulic_vsc import {module}; "
+            f"print(json.dumps({module}.{function}(*json.loads(sys.argv[1]))))")
     out = subprocess.run([sys.executable, "-c", code, json.dumps([str(a) if not isinstance(a, (int, float))
                                                                    else a for a in args])],
                          capture_output=True, text=True, check=True).stdout

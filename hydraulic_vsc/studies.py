@@ -1,0 +1,156 @@
+"""What a large study costs, for `hydraulic-vsc bench`: bytes per run, a sweep run's fixed cost and memory,
+an exchange step against the floor of its FMI calls, the plant's kernel and the law, and runs per second of
+the paper's 10 s test, each side by side with the path a sweep took before (every run's signals as CSV, fresh
+instances every run). Prints nothing itself, asserts nothing.
+"""
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+from . import build as builder, endurance, store
+
+STUDY = "robustness-rig"   # the Monte Carlo study on the rig: 10 s runs of the paper's test, two structures
+TODAY = dict(reuse="none", keep=("all", "csv"))   # the path before: every signal as CSV, fresh instances
+NOW = dict(reuse="project", keep=("row",))         # the default now: the row only, instances reset
+
+
+def _sweep(out_dir, build_dir, sample, path, workers, stop_time=None, progress=None):
+    """(runs, table) of STUDY --sample `sample` on a path; the rows are left in the table, as the CLI does."""
+    from . import sweep
+    vary = {"stop_time": [stop_time]} if stop_time is not None else None
+    counted = []
+    _, table = sweep.run(STUDY, vary=vary, sample=sample, workers=workers, out_dir=out_dir, build_dir=build_dir,
+                         reuse=path["reuse"], keep=store.Keep(*path["keep"]), keep_rows=False,
+                         progress=lambda done, total, row: (counted.append(1), progress and progress(done, total, row)))
+    return len(counted), table
+
+
+def disk_bytes(folder):
+    return sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file())
+
+
+def throughput(build_dir, out, sample=20, workers=None, repeat=2):
+    """{path: (runs per second, bytes per run)} of `STUDY --sample sample` (2 sample points per draw) on
+    `workers` processes (default: all cores), today's path and the new one in turns, the best of `repeat`."""
+    workers = workers or os.cpu_count() or 1
+    best = {"today": (0.0, 0.0), "now": (0.0, 0.0)}
+    for k in range(repeat):
+        for name, path in (("today", TODAY), ("now", NOW)):
+            folder = Path(out) / f"{name}{k}"
+            t = time.perf_counter()
+            runs, _ = _sweep(folder, build_dir, sample, path, workers)
+            rate = runs / (time.perf_counter() - t)
+            best[name] = (max(best[name][0], rate), disk_bytes(folder) / runs)
+    return best
+
+
+def formats(build_dir, out, runs=6):
+    """{format: bytes per run} of whole runs of the study's first point: CSV, Parquet float64 and float32."""
+    from . import api
+    sizes = {"csv": 0, "float64": 0, "float32": 0}
+    sc = api.load_scenario(STUDY)
+    for i in range(runs):
+        res = api.run(sc, set={**sc.sweep[i % 2], "plant.k_e": 30e3 + 25e3 * i}, build_dir=build_dir)
+        sizes["csv"] += api.write_csv(res, Path(out) / f"{i}.csv").stat().st_size
+        for precision in ("float64", "float32"):
+            path = store.write_run(res, Path(out) / f"{i}-{precision}.parquet", precision)
+            sizes[precision] += path.stat().st_size
+    return {k: v / runs for k, v in sizes.items()}
+
+
+def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
+    """In this process, as a sweep's worker and its writer: `count` runs of one exchange step (a run's fixed
+    cost) of the study, each written as the path keeps it, on today's path or the new one, after `warm` runs
+    (imports, the allocator's pools filling): the CPU time a run (first and last thousand) and the growth of
+    the process. The sweep's own list of points (about 0.5 kB a run, in its main process) is made before."""
+    from . import api
+    from .reuse import project_instances
+    from .sweep import grid
+    from .sweep.table import ResultWriter
+    from .sweep.task import run_point
+    path = TODAY if which == "today" else NOW
+    sc = api.load_scenario(STUDY)
+    fmus = api.resolve_fmus(sc, None, build_dir)
+    points = grid(sc, {"stop_time": [stop_time]}, (warm + count) // 2 + 1, 0)
+    keep = store.Keep(*path["keep"])
+    instances = frozenset(project_instances(sc)) if path["reuse"] == "project" else frozenset()
+    Path(out_dir, "runs").mkdir(parents=True, exist_ok=True)
+    writer = ResultWriter(out_dir, list(points[0]), keep=keep)
+    times, before = [], None
+    for i in range(warm + count):
+        if i == warm:
+            before = endurance._state()
+        t = time.process_time()
+        writer.add(*run_point((i, sc, dict(sc.parameters), points[i], fmus, 1.0, dict(isolate=False, timeout=None),
+                               instances, keep)))
+        times.append(time.process_time() - t)
+    after = endurance._state()
+    writer.close()
+    return endurance._stats(times[warm:], before, after)
+
+
+def kernel_us(build_dir, commands, h=0.003, repeat=5):
+    """us per 3 ms step of the plant kernel the plant FMU carries (compiled, if it was), in a fresh process
+    that imports it from the FMU's own resources, on the commands of a run: the best of `repeat`."""
+    with tempfile.TemporaryDirectory() as tmp:
+        with zipfile.ZipFile(builder.fmu_path("HydraulicActuator", build_dir)) as z:
+            z.extractall(tmp)
+        code = ("import sys, time, json; sys.path.insert(0, sys.argv[1]); "
+                "from hvsc_model.plant import HydraulicActuator, PlantParameters, kernel; "
+                "us = json.loads(sys.stdin.read()); best = 1e9\n"
+                f"for _ in range({repeat}):\n"
+                "    m = HydraulicActuator(PlantParameters()); t = time.perf_counter()\n"
+                "    for u in us:\n"
+                f"        m.set_command(u); m.advance({h})\n"
+                "    best = min(best, (time.perf_counter() - t) / len(us))\n"
+                "print(best * 1e6, kernel())")
+        import json
+        out = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "resources")], input=json.dumps(
+            [float(u) for u in commands]), capture_output=True, text=True, check=True).stdout.split(maxsplit=1)
+    return float(out[0]), out[1].strip()
+
+
+def measure(build_dir, m, runs):
+    """The study figures into the bench's namespace m (which has per_step, calls and law_us already)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        m.kernel_us, m.kernel_kind = kernel_us(build_dir, m.commands)
+        m.formats = formats(build_dir, tmp)
+        m.rates = throughput(build_dir, tmp)
+        m.fixed = {which: endurance.in_fresh_process("one_worker", runs, str(build_dir), str(Path(tmp) / which),
+                                                     which, module="studies") for which in ("today", "now")}
+    calls = m.calls
+    m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
+    m.floor_us = m.fmi_us + m.kernel_us + m.law_us
+    return m
+
+
+def lines(m, cpu):
+    today, now = m.rates["today"], m.rates["now"]
+    f, fixed = m.formats, m.fixed
+    study_min = 1e4 / now[0] / 60
+    growth = fixed["now"]["growth_mb"]
+
+    def verdict(ok):
+        return "met" if ok else "NOT MET"
+    return ["", f"large studies ({STUDY}: 10 s runs of the paper's test; {cpu}; today = every run's signals "
+            "as CSV and fresh instances, now = the default: the table row only, instances reset):",
+            f"  runs per second on {os.cpu_count()} cores: today {today[0]:.1f}, now {now[0]:.1f} "
+            f"(target >= 12: {verdict(now[0] >= 12)})",
+            f"  a 10^4-run study at that rate: {study_min:.1f} min (target < 15 min: {verdict(study_min < 15)})",
+            f"  bytes per run: today {today[1] / 1e3:.1f} kB, now {now[1] / 1e3:.2f} kB, {now[1] / today[1]:.4f} "
+            f"of today (target <= 0.1: {verdict(now[1] <= 0.1 * today[1])})",
+            f"  every signal kept: CSV {f['csv'] / 1e3:.0f} kB, Parquet float64 {f['float64'] / 1e3:.0f} kB "
+            f"({f['float64'] / f['csv']:.2f} of CSV, target <= 0.5: {verdict(f['float64'] <= 0.5 * f['csv'])}), "
+            f"float32 {f['float32'] / 1e3:.0f} kB ({f['float32'] / f['csv']:.2f})",
+            f"  a sweep run's fixed cost (runs of one exchange step in one worker, CPU median of the last "
+            f"{fixed['now']['block']}): today {fixed['today']['last_s'] * 1e3:.2f} ms, now "
+            f"{fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: {verdict(fixed['now']['last_s'] <= 2e-3)})",
+            f"  memory over {fixed['now']['runs'] + 1} such runs: today {fixed['today']['growth_mb']:+.2f} MB, now "
+            f"{growth:+.2f} MB (target < 1 MB: {verdict(growth < 1.0)})",
+            f"  an exchange step {m.per_step:.1f} us against its floor {m.floor_us:.1f} us (FMI calls {m.fmi_us:.1f}, "
+            f"plant kernel ({m.kernel_kind}) {m.kernel_us:.1f}, law {m.law_us:.1f}): {m.per_step / m.floor_us:.2f}x "
+            f"(target <= 1.25: {verdict(m.per_step <= 1.25 * m.floor_us)})"]

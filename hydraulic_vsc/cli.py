@@ -193,17 +193,18 @@ def experiment(args):
 def earlier_sweep(out_dir, resume, overwrite):
     """Refuse a folder that holds another sweep's table or runs, which a new sweep would mix with its own,
     unless --resume (go on with it) or --overwrite (its table and run files go first; returned as text)."""
-    from .sweep import RUNS, TABLE
+    from .sweep import COLUMNAR, RUNS, TABLE
     out_dir = Path(out_dir)
-    runs = sorted((out_dir / RUNS).glob("run-*.csv")) if (out_dir / RUNS).is_dir() else []
-    table = out_dir / TABLE
-    if resume or not (runs or table.exists()):
+    runs = sorted(p for p in (out_dir / RUNS).glob("run-*") if p.suffix in (".csv", store.SUFFIX)) \
+        if (out_dir / RUNS).is_dir() else []
+    tables = [out_dir / name for name in (TABLE, COLUMNAR) if (out_dir / name).exists()]
+    if resume or not (runs or tables):
         return ""
-    what = ", ".join(([TABLE] if table.exists() else []) + ([f"{len(runs)} run files"] if runs else []))
+    what = ", ".join([t.name for t in tables] + ([f"{len(runs)} run files"] if runs else []))
     if not overwrite:
         raise CosimError(f"--out-dir {out_dir} holds an earlier sweep ({what}): give --resume to go on with it, "
                          f"--overwrite to replace it, or another --out-dir")
-    for path in [*runs, table]:
+    for path in [*runs, *tables]:
         path.unlink(missing_ok=True)
     return what
 

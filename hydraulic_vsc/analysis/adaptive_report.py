@@ -230,8 +230,10 @@ def limits_text():
             "- The integrated velocity drifts with a velocity offset; the fit uses it only while the piston moves "
             "and takes the offset into its intercept, so a drift during the rest costs nothing, but an offset "
             "comparable to the motion's velocity would. A position input (`x_input`) has no such drift.",
-            "- A sudden softening drops the memory; the new fit starts on the transient that follows, which the "
-            "corners show is the slowest case (the piston travels far on a soft load).", ""]
+            "- A sudden softening drops the memory; the new fit starts on the transient that follows, where the "
+            "load's mass term m_a a (800 N on 12 kg as the spring lets go) is not small beside F and the filter "
+            "does not remove it: the estimate ends low (the change table's last column), and the corners show "
+            "that a very soft load's recovery is the slowest case (the piston travels far).", ""]
 
 
 def summary_line(facts):

@@ -18,6 +18,8 @@ from .errors import CosimError, Terminated
 from .fmu import FMU
 from .unzip import session_folder
 
+STARTUP_S = 60.0   # the least time a worker gets to start and load its FMU [s]
+
 
 class IsolatedFMU(FMU):
     """An FMU (same interface as master.fmu.FMU) whose instance lives in a worker process.
@@ -47,7 +49,10 @@ class IsolatedFMU(FMU):
                                         pass_fds=(child.fileno(),), env=env, stdin=subprocess.DEVNULL)
         child.close()
         self._now, self._waiting = start_time, False
-        self._ask("start", "start", str(self.path), self.instance, self.verbose, self._names)
+        # Starting an interpreter and loading the FMU is no FMI call: on a loaded machine it takes seconds, so
+        # it gets at least STARTUP_S whatever the timeout, which is meant for a hung FMU's calls.
+        limit = None if self.timeout is None else max(self.timeout, STARTUP_S)
+        self._ask("start", "start", str(self.path), self.instance, self.verbose, self._names, limit=limit)
         self._ask("instantiate", "instantiate", start_time, stop_time, tolerance)
 
     def enter_initialization(self):
@@ -80,20 +85,23 @@ class IsolatedFMU(FMU):
                 raise Terminated(self.instance, ended)
         return step
 
-    def _ask(self, label, what, *args, **kwargs):
-        """Send one request and wait for its reply; CosimError for a failed call, a hang or a dead worker."""
+    def _ask(self, label, what, *args, limit=..., **kwargs):
+        """Send one request and wait for its reply; CosimError for a failed call, a hang or a dead worker.
+
+        limit: seconds to wait for the reply (the instance's timeout unless given; None: no limit)."""
+        limit = self.timeout if limit is ... else limit
         if self._conn is None:
             raise CosimError(f"{self.instance}: its worker process is not running")
         when = f" at t = {self._now:.6g} s" if self._now is not None else ""
         self._waiting = True
         try:
             self._conn.send((what, args, kwargs))
-            answered = self._conn.poll(self.timeout)
+            answered = self._conn.poll(limit)
         except (BrokenPipeError, OSError):
             answered = True   # the worker is gone: recv below says so
         if not answered:
             self._stop_worker(kill=True)
-            raise CosimError(f"{self.instance}: {label} did not return within {self.timeout:g} s{when}; "
+            raise CosimError(f"{self.instance}: {label} did not return within {limit:g} s{when}; "
                              f"its worker process was killed")
         try:
             ok, result, log = self._conn.recv()

@@ -97,10 +97,13 @@ def kernel_us(build_dir, commands, h=0.003, repeat=5):
     """us per 3 ms step of the plant kernel the plant FMU carries (compiled, if it was), in a fresh process
     that imports it from the FMU's own resources, on the commands of a run: the best of `repeat`."""
     with tempfile.TemporaryDirectory() as tmp:
-        with zipfile.ZipFile(builder.fmu_path("HydraulicActuator", build_dir)) as z:
+        fmu = builder.fmu_path("HydraulicActuator", build_dir)
+        with zipfile.ZipFile(fmu) as z:
             z.extractall(tmp)
-        code = ("import sys, time, json; sys.path.insert(0, sys.argv[1]); "
-                "from hvsc_model.plant import HydraulicActuator, PlantParameters, kernel; "
+        code = ("import importlib, sys, time, json; sys.path.insert(0, sys.argv[1]); "   # the FMU's own package
+                "plant = importlib.import_module(sys.argv[2] + '.plant'); "
+                "HydraulicActuator, PlantParameters, kernel = plant.HydraulicActuator, plant.PlantParameters, "
+                "plant.kernel; "
                 "us = json.loads(sys.stdin.read()); best = 1e9\n"
                 f"for _ in range({repeat}):\n"
                 "    m = HydraulicActuator(PlantParameters()); t = time.perf_counter()\n"
@@ -109,8 +112,9 @@ def kernel_us(build_dir, commands, h=0.003, repeat=5):
                 "    best = min(best, (time.perf_counter() - t) / len(us))\n"
                 "print(best * 1e6, kernel())")
         import json
-        out = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "resources")], input=json.dumps(
-            [float(u) for u in commands]), capture_output=True, text=True, check=True).stdout.split(maxsplit=1)
+        out = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "resources"), builder.package_of(fmu)],
+                             input=json.dumps([float(u) for u in commands]), capture_output=True, text=True,
+                             check=True).stdout.split(maxsplit=1)
     return float(out[0]), out[1].strip()
 
 

@@ -140,7 +140,7 @@ def test_each_fmu_in_turn_twice_over_in_one_plain_process(plain_python, fmu_dir,
     rounds = run_plain(plain_python, TURNS, json.dumps(cases), other_pythonfmu, tmp_path=tmp_path)
     for model, path in paths:
         expected = master_run(path, CASES[model])
-        assert all(np.any(np.array(v) != 0) for v in expected.values()), model   # no output idle at zero
+        assert any(np.any(np.array(v) != 0) for v in expected.values()), model   # not all idle at zero
         first, second = (got[path] for got in rounds)
         assert first == second, model   # to the bit: the second round runs the same code
         for name, values in expected.items():

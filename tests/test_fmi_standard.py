@@ -80,9 +80,12 @@ def test_a_sweep_records_a_stopped_run_as_ok(stop_fmus, tmp_path):
     table = tmp_path / "Stop_in.csv"
     table.write_text(TABLE)
     sc = api.fmu_scenario(stop_fmus["Stop"], table)
-    rows, _ = sweep.run(sc, vary={"Stop.stop_at": [0.45, 2.0]}, out_dir=tmp_path / "s", workers=1)
+    from hydraulic_vsc import store
+    rows, _ = sweep.run(sc, vary={"Stop.stop_at": [0.45, 2.0]}, out_dir=tmp_path / "s", workers=1,
+                        keep=store.Keep("all", "csv"))
     assert [r["status"] for r in rows] == ["ok (stopped by Stop at t = 0.45 s)", "ok"]
-    assert api.read_csv(tmp_path / "s" / rows[0]["file"]).time[-1] == pytest.approx(0.45)
+    kept = api.read_csv(tmp_path / "s" / rows[0]["file"])
+    assert kept.time[-1] == pytest.approx(0.45) and kept.stopped == ("Stop", 0.45)
     assert sweep.succeeded(rows[0]["status"]) and not sweep.succeeded("failed")
 
 

@@ -64,8 +64,7 @@ class ReferenceModel:
 
 
 class AdaptiveSlidingMode:
-    """Structure 3's memory: the reference model, the estimator, z of s = e + z, the filtered rate demand and
-    the integrated velocity. command(...) changes nothing; advance(h, ...) takes the sample into the memory."""
+    """Structure 3's memory: the reference model, the estimator, z of s = e + z and the filtered rate demand. command(...) changes nothing; advance(h, ...) takes the sample into the memory."""
 
     def __init__(self, params: ControllerParameters):
         self.p = params
@@ -74,11 +73,6 @@ class AdaptiveSlidingMode:
         self.z = None            # [N]
         self.r_f = None          # the low-passed rate demand [N/s]
         self.h = 0.0             # the step since the last sample [s]
-        self.x_v = 0.0           # the integral of the measured velocity since the start [m]
-
-    def position(self, x: float) -> float:
-        """The position the estimator uses [m]: the input x (x_input) or the integrated velocity."""
-        return x if self.p.x_input else self.x_v
 
     def reference_of(self, F: float, F_d: float):
         """(F_r [N], the rate fed forward F_r' + T_ff F_r'' [N/s]) at this sample: of the model's state, or of the
@@ -105,8 +99,8 @@ class AdaptiveSlidingMode:
 
     def advance(self, h: float, F: float, F_d: float, v: float, x: float, p_i: float, p_o: float,
                 a: float = 0.0) -> None:
-        """Close the sample of these inputs (x [m] the position input, used with x_input): integrate z, the
-        estimator, the reference model and the velocity over the step h [s] that follows."""
+        """Close the sample of these inputs (x [m] the position the estimator uses: ForceController.position):
+        integrate z, the estimator and the reference model over the step h [s] that follows."""
         p = self.p
         sample = self._evaluate(F, F_d, v, p_i, p_o, a)
         F_r, _ = self.reference_of(F, F_d)
@@ -114,9 +108,8 @@ class AdaptiveSlidingMode:
         e = F - F_r
         g = gamma(p, e)
         self.z = sample.s - e + (0.0 if held(p, sample, g) else h * g)
-        if self.estimator.advance(h, F, self.position(x), v) and p.restart:
+        if self.estimator.advance(h, F, x, v) and p.restart:
             self.reference.restart(F)          # a load change: back to F_d along the model, s from 0
             self.z = 0.0
         self.reference.advance(h, F_d)
-        self.x_v += h * v
         self.r_f, self.h = sample.r_f, h

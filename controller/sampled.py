@@ -16,6 +16,7 @@ class ForceController:
         self.slope = Slope()          # of v, for the T_lead option
         self.integral = IntegralSlidingMode(params)
         self.adaptive = AdaptiveSlidingMode(params)
+        self.x_v = 0.0                # the integral of the measured velocity since the start [m]
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float) -> Command:
         """u of the chosen structure from the samples at t_k (F, F_d [N], v [m/s], p_i, p_o [Pa]); the memory
@@ -33,13 +34,18 @@ class ForceController:
         if self.params.structure == INTEGRAL:
             self.integral.advance(h, F, F_d, v, p_i, p_o, self.slope.value(v))
         elif self.params.structure == ADAPTIVE:
-            self.adaptive.advance(h, F, F_d, v, x, p_i, p_o, self.slope.value(v))
+            self.adaptive.advance(h, F, F_d, v, self.position(x), p_i, p_o, self.slope.value(v))
         self.slope.advance(v, h)
+        self.x_v += h * v
+
+    def position(self, x: float) -> float:
+        """The position structure 3's estimator uses [m]: the input x (x_input) or the integrated velocity."""
+        return x if self.params.x_input else self.x_v
 
     def observed(self, F: float, F_d: float, x: float):
-        """What structure 3 believes at this sample (F, F_d [N], x [m] the inputs): (k_e estimate [N/m], reference
-        F_r [N], the position the estimator uses [m]); with another structure the nominal k_e, F and x."""
+        """What the controller believes at this sample (F, F_d [N], x [m] the inputs): (the k_e its rate scale
+        uses [N/m], the reference it follows [N], the position structure 3's estimator uses [m]): structure 3's
+        estimate and reference model; structures 1 and 2 the nominal k_e, F_d and the integrated velocity."""
         if self.params.structure != ADAPTIVE:
-            return self.params.k_e, F, x
-        a = self.adaptive
-        return a.estimator.estimate, a.reference_of(F, F_d)[0], a.position(x)
+            return self.params.k_e, F_d, self.x_v
+        return self.adaptive.estimator.estimate, self.adaptive.reference_of(F, F_d)[0], self.position(x)

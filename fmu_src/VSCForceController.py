@@ -20,11 +20,12 @@ OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22
            ("u_n", "1", "reaching-law part of the command, R / (k_sp xi) (structure 2: the scaled, low-passed "
                         "rate demand, (V_i/beta) g r_f / (k_sp xi))"),
            ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (every structure)"))
-# what structure 3 believes (ForceController.observed); the nominal k_e, F and x with structures 1 and 2
-OBSERVED = (("k_e_hat", "N/m", "structure 3: the estimate of the load stiffness k_e that scales the rate demand "
-                               "(the nominal k_e until the piston has moved enough)"),
-            ("F_r", "N", "structure 3: the reference model's force, which F follows"),
-            ("x_hat", "m", "structure 3: the position the stiffness estimate uses (x, or the integral of v)"))
+# what the controller believes (ForceController.observed)
+OBSERVED = (("k_e_hat", "N/m", "the load stiffness k_e the rate demand is scaled with: structure 3's estimate (the "
+                               "nominal k_e until the piston has moved enough), structures 1 and 2 the nominal k_e"),
+            ("F_r", "N", "the reference F follows: structure 3's reference model, F_d with structures 1 and 2"),
+            ("x_hat", "m", "the position structure 3's stiffness estimate uses (x, or the integral of v; structures 1 "
+                         "and 2: the integral of v)"))
 
 
 class VSCForceController(Declared):

@@ -181,7 +181,8 @@ def test_default_structure_ignores_the_new_parameters(fmu_dir):
     b = api.run(stop_time=5.5, set={"controller.K_s": 3.0, "controller.lambda_v": 0.7, "controller.T_f": 0.1,
                                     "controller.k_e": 1e5, "controller.s_max": 7.0,
                                     "controller.F_d_rate_max": 1.0}, build_dir=fmu_dir)
-    assert all(np.array_equal(a[n], b[n]) for n in a.columns)
+    # k_e_hat shows the nominal k_e a rate scale would use, which is changed here: every other column is eq (22)'s
+    assert all(np.array_equal(a[n], b[n]) for n in a.columns if n != "controller.k_e_hat")
 
 
 @pytest.mark.parametrize("kwargs,name", [

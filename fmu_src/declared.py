@@ -7,8 +7,12 @@ the inputs an output depends on, and maps it to the model. The build composes th
 declarations into that version's variables and model description (hydraulic_vsc/build.py): a variable
 declared here appears in both editions.
 """
+import json
+import os
 from dataclasses import fields
 from typing import NamedTuple, Optional
+
+from ..hvsc_spec.bounds import strict_bounds
 
 
 class C:
@@ -38,6 +42,16 @@ class Declaration(NamedTuple):
     depends: tuple             # an output's inputs (direct feedthrough)
 
 
+def _defaults(resources):
+    """{parameter: value} that an SSP export wrote into this copy of the FMU (hydraulic_vsc/ssp.py, DEFAULTS),
+    so that a master which does not apply the archive's parameter values runs it all the same."""
+    path = os.path.join(resources or "", "hvsc_defaults.json")
+    if not resources or not os.path.isfile(path):
+        return {}
+    with open(path) as f:
+        return json.load(f)
+
+
 class Declared:
     """What the wrappers share across FMI versions; an edition supplies `_register` (one variable of its
     version) and `Status` (its status enum), and writes `declared` into its model description."""
@@ -48,6 +62,8 @@ class Declared:
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.declared = {}   # variable name -> Declaration, in the order declared
+        self.strict = {}     # parameter name -> its exclusive lower bound (hvsc_spec.bounds), for the editions
+        self._defaults = _defaults(getattr(self, "resources", None))
 
     def declare(self, name, kind, causality, description, unit=None, min=None, max=None,
                 depends=(), getter=None, setter=None, start=None, tunable=False):
@@ -62,12 +78,15 @@ class Declared:
                                   tuple(depends) if causality == C.output else ())
         self.declared[name] = declaration
         self._register(declaration, getter, setter, start)
+        if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
+            (setter or (lambda value: setattr(self, name, value)))(kind(self._defaults[name]))
 
     def declare_parameters(self, table, on_change, tunable=()):
         """Every field of a parameter dataclass instance `table` becomes a parameter, fixed unless named in
         `tunable`; on_change(name) follows every set. A field that must be strictly above its min (`positive`)
         declares no min: FMI's min is inclusive, and a tool that offers the declared bound must get a value
-        the FMU accepts."""
+        the FMU accepts; its bound is declared in the tool's annotation instead (hvsc_spec.bounds)."""
+        self.strict.update(strict_bounds(table))
         for f in fields(table):
             kind = type(f.default)
 

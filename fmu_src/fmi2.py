@@ -5,6 +5,7 @@ from pythonfmu import Boolean, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 
 from ..hvsc_spec import BASE_UNITS
+from ..hvsc_spec.bounds import annotate
 from .declared import Declared, bound_text, unit_definitions
 from .guard import guard
 
@@ -59,7 +60,7 @@ class Edition:
         if len(outputs):
             structure.append(outputs)
             structure.append(initial)
-        return root
+        return annotate(root, self.strict)
 
 
 class DescribedSlave(Declared, Edition, Fmi2Slave):

@@ -6,6 +6,7 @@ from pythonfmu3 import DefaultExperiment as Experiment3
 from pythonfmu3.enums import Fmi3Causality, Fmi3Initial, Fmi3Status, Fmi3Variability
 
 from ..hvsc_spec import BASE_UNITS
+from ..hvsc_spec.bounds import annotate
 from .declared import Declared, bound_text, unit_definitions
 from .guard import guard
 
@@ -69,4 +70,4 @@ class Edition:
         for output in root.find("ModelStructure").findall("Output"):
             d = self.declared[names[output.get("valueReference")]]
             output.set("dependencies", " ".join(refs[n] for n in d.depends))
-        return root
+        return annotate(root, self.strict)

@@ -139,7 +139,7 @@ def _component(elements, inst, fmu, member, mine):
     for name, value in mine.items():
         var = fmu.variable(name, ("parameter", "input"))
         try:
-            typed = parse_value(value, var)
+            typed = parse_value(value, var, fmu.strict.get(name))
         except ValueError as e:
             raise CosimError(f"{inst}.{e}") from None
         _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": var.name}), var, typed)

@@ -116,8 +116,8 @@ def describe(path):
                                                      "description").rstrip()]
         for name in names:
             v = fmu.variables[name]
-            rng = f"[{v.min if v.min is not None else ''}, {v.max if v.max is not None else ''}]" \
-                if v.min is not None or v.max is not None else ""
+            low = f"({fmu.strict[name]}" if name in fmu.strict else f"[{'' if v.min is None else v.min}"   # ( exclusive
+            rng = f"{low}, {'' if v.max is None else v.max}]" if low != "[" or v.max is not None else ""
             items = getattr(v.declaredType, "items", None) if v.type == "Enumeration" else None
             rng = "{" + ", ".join(f"{i.name}={i.value}" for i in items) + "}" if items else rng
             lines.append(row.format(name, v.type, v.unit or "", v.variability or "",

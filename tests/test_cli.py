@@ -47,7 +47,7 @@ def test_set_swap_and_api_agree(tmp_path, fmu_dir):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--set", "plant.beta=-1"], "beta must be > 0"),   # a strict bound: no declared min, the FMU says it
+    (["--set", "plant.beta=-1"], "beta must be > 0"),   # a strict bound: the tool's annotation, not a min
     (["--set", "plant.beta=nan"], "plant.beta must be finite"),
     (["--set", "plant.V_i=0"], "V_i must be > 0"),
     (["--set", "plant.m_a=-3"], "m_a must be > 0"),

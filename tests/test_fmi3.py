@@ -123,9 +123,9 @@ import gc
 from hydraulic_vsc import api
 for i in range(6):
     try:
-        api.run(swap={{"plant": {plant!r}}}, set={{"plant.V_i": 0.0}}, stop_time=0.1, build_dir={str(fmu_dir)!r})
+        api.run(swap={{"plant": {plant!r}}}, set={{"plant.p_e": 3e7}}, stop_time=0.1, build_dir={str(fmu_dir)!r})
     except api.RunFailed as e:
-        assert "V_i must be > 0" in str(e), e
+        assert "p_e must be below p_s" in str(e), e
     gc.collect()
 print(api.run(swap={{"plant": {plant!r}}}, stop_time=0.3, build_dir={str(fmu_dir)!r})["plant.F"][-1])
 """

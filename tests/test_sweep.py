@@ -74,12 +74,12 @@ def test_workers_give_the_runs_of_a_plain_api_call(tmp_path, fmu_dir):
 
 
 def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, fmu_dir):
-    """K_sigma = 0 is refused by the controller at initialisation (it must be > 0; FMI's min being inclusive,
-    no bound the master could check first says so)."""
-    rows, table = sweep.run(short(), vary={"controller.K_sigma": [0.0, 100.0]}, set={"controller.reaching_law": 3,
+    """A return pressure above the supply is refused by the controller at initialisation (a relation between
+    two parameters, which no declared bound the master could check first says)."""
+    rows, table = sweep.run(short(), vary={"controller.p_e": [3e7, 0.0]}, set={"controller.reaching_law": 3,
                             "controller.alpha": 0.5}, out_dir=tmp_path, build_dir=fmu_dir, workers=2)
     assert [r["status"] for r in rows] == ["failed", "ok"]
-    assert "K_sigma must be > 0" in rows[0]["error"] and rows[0]["file"] == ""
+    assert "p_e must be below p_s" in rows[0]["error"] and rows[0]["file"] == ""
     assert rows[1]["reaching_time_s"] is not None
     assert [r["status"] for r in sweep.read_table(table)] == ["failed", "ok"]
 
@@ -107,8 +107,8 @@ def test_cli_sweep_table_plot_and_exit_status(tmp_path, fmu_dir):
     rows = sweep.read_table(tmp_path / "s" / "table.csv")
     assert [r["controller.K_sigma"] for r in rows] == [1500, 3000]
     failed = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--out-dir", "f", "--vary",
-                 "controller.xi_floor=0,0.05", cwd=tmp_path)
-    assert failed.returncode == 1 and "xi_floor must be > 0" in failed.stderr
+                 "controller.p_e=3e7,0", cwd=tmp_path)
+    assert failed.returncode == 1 and "p_e must be below p_s" in failed.stderr
     assert "Traceback" not in failed.stderr
     bad = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--vary", "controller.K_sigma=", cwd=tmp_path)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

@@ -201,7 +201,7 @@ class CoSimulation:
             if var.variability != "tunable":
                 raise CosimError(f"{name} is {var.variability}, not tunable: an event cannot change it")
             try:
-                changes[name] = parse_value(value, var)
+                changes[name] = parse_value(value, var, self._above(name))
             except ValueError as e:
                 raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
         return float(event["time"]), changes
@@ -243,7 +243,7 @@ class CoSimulation:
             if var.variability == "constant":
                 raise CosimError(f"{name} is a constant and cannot be set")
             try:
-                typed[name] = parse_value(value, var)
+                typed[name] = parse_value(value, var, self._above(name))
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
         return typed
@@ -270,6 +270,11 @@ class CoSimulation:
         if a is None or b is None or any(getattr(a, d) != getattr(b, d) for d in dims):
             return None
         return a.factor / b.factor, (a.offset - b.offset) / b.factor
+
+    def _above(self, name):
+        """The exclusive lower bound the FMU declares for 'instance.name' (FMU.strict), or None."""
+        instance, variable = split(name)
+        return self.fmus[instance].strict.get(variable)
 
     def _var(self, name, causality):
         instance, variable = split(name)

@@ -4,6 +4,7 @@ from ctypes import byref
 from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
+from ..hvsc_spec import bounds
 from .errors import CosimError, Terminated, did_you_mean
 from .unzip import check_archive, unzip_to_temp
 
@@ -39,6 +40,17 @@ def _callbacks():
         addLoggerProxy(byref(callbacks))
         _CALLBACKS.append(callbacks)  # ctypes callbacks must outlive every instance
     return _CALLBACKS[0]
+
+
+def _strict_bounds(path):
+    """{FMU variable name: exclusive lower bound} from the model description's annotation of the tool
+    hydraulic-vsc (hvsc_spec.bounds); {} for an FMU without it, another tool's."""
+    with zipfile.ZipFile(path) as archive:
+        xml = archive.read("modelDescription.xml")
+    if bounds.TOOL.encode() not in xml:
+        return {}
+    import xml.etree.ElementTree as ET
+    return bounds.read(ET.fromstring(xml))
 
 
 _EXTRACTED = {}   # (path, size, mtime, guid) -> the folder an FMU was unzipped to in this process
@@ -108,6 +120,7 @@ class FMU:
         # each array's values as last set (FMI 3.0 sets an array whole), from its start values (0 without)
         self._held = {self.variables[name].valueReference: [typed.number(e.start, e) for e in parts]
                       for name, parts in self.elements.items()}
+        self.strict = {self._system_name(n): lower for n, lower in _strict_bounds(self.path).items()}
         self.base_units = {u.name: u.baseUnit for u in self.md.unitDefinitions if u.baseUnit is not None}
         experiment = self.md.defaultExperiment
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None

@@ -49,7 +49,8 @@ def table_inputs(fmu, instance, path, folder="."):
             if var.causality == "input":
                 signals[target] = _signal(element, times, values, where)
             else:
-                events += _events(element, target, times, values, where)
+                events += _events(element, target, times, values, where,
+                                  fmu.strict.get(name) if element is var else None)
     return signals, events
 
 
@@ -99,13 +100,14 @@ def _signal(var, times, values, where):
     return sampler(times, values, family(var) == "Real" and var.variability == "continuous")
 
 
-def _events(var, target, times, values, where):
-    """[(time, {target: value})] at the table's first row and each row where the value changes."""
+def _events(var, target, times, values, where, above=None):
+    """[(time, {target: value})] at the table's first row and each row where the value changes; `above`: the
+    variable's exclusive lower bound (FMU.strict)."""
     events, previous = [], None
     for t, value in zip(times, values):
         if value != previous:
             try:
-                events.append((float(t), {target: parse_value(value, var)}))
+                events.append((float(t), {target: parse_value(value, var, above)}))
             except ValueError as e:
                 raise CosimError(f"{where}: {e}") from None
             previous = value

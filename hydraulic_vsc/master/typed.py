@@ -115,11 +115,12 @@ def _out_of_range(value, var):
     return f"{var.type} ({lo} to {hi})" if not lo <= value <= hi else None
 
 
-def parse_value(text_or_value, var):
+def parse_value(text_or_value, var, above=None):
     """Convert a value (a string from the command line, or a JSON value) to the variable's FMI type.
 
     Raises ValueError naming the variable, for a wrong type, a non-finite Real, a value outside the
-    variable's declared min/max, or an Enumeration value that is none of its items (by name or number).
+    variable's declared min/max or not above `above` (an exclusive lower bound: FMU.strict), or an Enumeration
+    value that is none of its items (by name or number).
     """
     name, v, kind = var.name, text_or_value, family(var)
     if kind == "String":
@@ -172,6 +173,8 @@ def parse_value(text_or_value, var):
         raise ValueError(f"{name} must be >= {var.min} (got {v!r})")
     if var.max is not None and value > _bound(var.max):
         raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
+    if above is not None and not value > above:
+        raise ValueError(f"{name} must be > {above:g} (got {v!r})")
     return value
 
 

@@ -54,7 +54,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = api.adjusted(sc, names, scale, feedthrough, tolerance)
     parameters = {**sc.parameters, **(set or {})}
-    check_points(sc, fmus, parameters, points)
+    check_points(sc, fmus, parameters, points, draws(sc.distributions, sample, seed) if sample else ())
     check_signals(sc, fmus, keep)
     out_dir = Path(out_dir)
     try:

@@ -85,11 +85,15 @@ def split_point(point):
     return {k: v for k, v in point.items() if k not in RUN_OPTIONS}, options
 
 
-def check_points(sc, fmus, parameters, points):
-    """Fail in one line, before any run starts, on a bad name or value at any point of the grid. The system is
-    built and checked once; the points differ only in their parameters and time grid."""
+def check_points(sc, fmus, parameters, points, drawn=()):
+    """Fail in one line, before any run starts, on a bad name or value at any point of the grid, or of the
+    distributions the points `drawn` come from. The system is built and checked once; the points differ only in
+    their parameters and time grid."""
     check_loop_settings(sc.tolerance, sc.loop_tolerance, sc.loop_passes)
     system = None
+    if drawn:
+        system = api.system_of(sc, fmus)
+        check_distributions(system, sc.distributions, drawn)
     for point in points:
         settings, options = split_point(point)
         check_time_grid(options.get("step", sc.step), sc.start_time, options.get("stop_time", sc.stop_time))
@@ -97,3 +101,22 @@ def check_points(sc, fmus, parameters, points):
         system.checked({**parameters, **settings})
     system.parameters = system.checked({**parameters, **split_point(points[0])[0]})   # all set the same names
     api.warn_unconnected(system)
+
+
+def check_distributions(system, distributions, drawn):
+    """Refuse a distribution that gives values its parameter does not take (its declared min and max, and the
+    exclusive bounds of the project's FMUs): a uniform one whose low or high is out of range, even if no draw
+    happens to fall there; a normal one if any of its draws is (a normal has no bounds: the draws decide)."""
+    for name, spec in distributions.items():
+        ends = ("low", "high") if spec["type"] == "uniform" else ()
+        for end in ends:
+            try:
+                system.checked({name: spec[end]})
+            except CosimError as e:
+                raise CosimError(f"distribution of {name}: its {end} is out of range: {e}") from None
+        for i, point in enumerate(drawn if not ends else ()):
+            try:
+                system.checked({name: point[name]})
+            except CosimError as e:
+                raise CosimError(f"distribution of {name}: draw {i + 1} of {len(drawn)} is out of range: {e} "
+                                 f"(narrow the normal distribution, or make it uniform within the range)") from None

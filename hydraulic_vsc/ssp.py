@@ -8,7 +8,8 @@ connector, so each signal becomes a component of its own: a SignalSource FMU nam
 output y drives the input (constant, step, ramp or sine; a table cannot be exported). Its y at t_k is the
 signal at t_k, so every master sees the inputs our master's signals give. The exchange step, coupling and
 name maps travel in an annotation of type ANNOTATION, which `hydraulic-vsc run system.ssp` reads and
-other masters ignore. SSD names are the FMUs' own variable names.
+other masters ignore. SSD names are the FMUs' own variable names. The project's FMUs are written as copies whose
+defaults are the parameter values (DEFAULTS), for masters that do not apply the bindings (fmpy's simulate_ssp).
 """
 import json
 import xml.etree.ElementTree as ET
@@ -84,14 +85,16 @@ def export(scenario, fmus, source, out, parameters=None):
                                                              "generationTool": "hydraulic-vsc"})
     system = ET.SubElement(root, _q("ssd:System"), {"name": "system", "description": scenario.description})
     elements = ET.SubElement(system, _q("ssd:Elements"))
-    by_file = {}   # one archive member per FMU file, shared by its instances
+    by_file = {}   # one archive member per FMU file and defaults, shared by its instances
+    members = {}   # instance -> (FMU file, its defaults {FMU name: value} when it is a project FMU)
     for inst, fmu in loaded.items():
-        key = str(Path(fmus[inst]).resolve())
+        typed = _typed_parameters(inst, fmu, {split(k)[1]: v for k, v in parameters.items() if split(k)[0] == inst})
+        defaults = typed if typed and _reads_defaults(fmus[inst]) else {}
+        key = (str(Path(fmus[inst]).resolve()), json.dumps(defaults, sort_keys=True))
         if key not in by_file:
             name = f"resources/{Path(fmus[inst]).name}"
             by_file[key] = name if name not in by_file.values() else f"resources/{inst}_{Path(fmus[inst]).name}"
-        _component(elements, inst, fmu, by_file[key], {split(k)[1]: v for k, v in parameters.items()
-                                                       if split(k)[0] == inst})
+        _component(elements, inst, fmu, by_file[key], typed)
     _connections(ET.SubElement(system, _q("ssd:Connections")), connections, own)
     annotations = ET.SubElement(system, _q("ssd:Annotations"))
     note = ET.SubElement(ET.SubElement(annotations, _q("ssc:Annotation"), {"type": ANNOTATION}), _q("hvsc:Scenario"))
@@ -101,9 +104,43 @@ def export(scenario, fmus, source, out, parameters=None):
     with atomic_open(out, "wb") as f:
         with zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ET.tostring(root, xml_declaration=True, encoding="UTF-8"))
-            for file, member in by_file.items():
-                z.write(file, member)
+            for (file, defaults), member in by_file.items():
+                if defaults:
+                    z.writestr(member, _with_defaults(file, json.loads(defaults)))
+                else:
+                    z.write(file, member)
     return Path(out)
+
+
+DEFAULTS = "resources/hvsc_defaults.json"   # read by fmu_src/declared.py at instantiation
+
+
+def _reads_defaults(path):
+    """Whether the FMU is one of the project's, whose instances take their defaults from DEFAULTS."""
+    with zipfile.ZipFile(path) as z:
+        return any(n.startswith("resources/hvsc_") and n.endswith("/fmu_src/declared.py") for n in z.namelist())
+
+
+def _with_defaults(path, defaults):
+    """The bytes of a copy of the project FMU at `path` whose parameter defaults are `defaults` {name: value}:
+    its instances start with them (DEFAULTS) and its model description's start values say so. A master that
+    does not apply the archive's parameter values (fmpy's simulate_ssp without a parameter_set) then runs the
+    exported system all the same."""
+    import io
+    out = io.BytesIO()
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                root = ET.fromstring(data)
+                for sv in root.iter("ScalarVariable"):
+                    if sv.get("name") in defaults:
+                        value = defaults[sv.get("name")]
+                        sv[0].set("start", str(value).lower() if isinstance(value, bool) else str(value))
+                data = ET.tostring(root, xml_declaration=True, encoding="UTF-8")
+            dst.writestr(item, data)
+        dst.writestr(DEFAULTS, json.dumps(defaults))
+    return out.getvalue()
 
 
 def _with_sources(scenario, fmus, source, parameters):
@@ -120,9 +157,21 @@ def _with_sources(scenario, fmus, source, parameters):
     return fmus, parameters, connections
 
 
-def _component(elements, inst, fmu, member, mine):
-    """The ssd:Component of one instance: its connectors, and its parameter values `mine` {name: value},
-    typed and checked by its model description."""
+def _typed_parameters(inst, fmu, mine):
+    """{FMU variable name: value} of the parameter values `mine` {system name: value}, typed and checked by the
+    FMU's model description."""
+    typed = {}
+    for name, value in mine.items():
+        var = fmu.variable(name, ("parameter", "input"))
+        try:
+            typed[var.name] = parse_value(value, var, fmu.strict.get(name))
+        except ValueError as e:
+            raise CosimError(f"{inst}.{e}") from None
+    return typed
+
+
+def _component(elements, inst, fmu, member, typed):
+    """The ssd:Component of one instance: its connectors, and its parameter values `typed` {FMU name: value}."""
     comp = ET.SubElement(elements, _q("ssd:Component"), {"name": inst, "source": member,
                                                          "type": "application/x-fmu-sharedlibrary"})
     connectors = ET.SubElement(comp, _q("ssd:Connectors"))
@@ -130,19 +179,15 @@ def _component(elements, inst, fmu, member, mine):
         for name in fmu.names(causality):
             var = fmu.variables[name]
             _typed(ET.SubElement(connectors, _q("ssd:Connector"), {"name": var.name, "kind": causality}), var)
-    if not mine:
+    if not typed:
         return
     values = ET.SubElement(ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")),
                                          _q("ssd:ParameterBinding")), _q("ssd:ParameterValues"))
     pset = ET.SubElement(values, _q("ssv:ParameterSet"), {"version": "1.0", "name": "parameters"})
     plist = ET.SubElement(pset, _q("ssv:Parameters"))
-    for name, value in mine.items():
-        var = fmu.variable(name, ("parameter", "input"))
-        try:
-            typed = parse_value(value, var, fmu.strict.get(name))
-        except ValueError as e:
-            raise CosimError(f"{inst}.{e}") from None
-        _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": var.name}), var, typed)
+    by_name = {v.name: v for v in fmu.md.modelVariables}
+    for name, value in typed.items():
+        _typed(ET.SubElement(plist, _q("ssv:Parameter"), {"name": name}), by_name[name], value)
 
 
 def _connections(parent, connections, own):

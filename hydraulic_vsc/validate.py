@@ -7,6 +7,9 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import re
+
+from .hvsc_spec import BASE_UNITS
 from .master import FMU, CoSimulation, CosimError
 from .master.cosim import unit_of
 from .master.typed import FAMILY, NUMERIC
@@ -16,6 +19,11 @@ from .master.unzip import check_archive
 SLOTS = {"plant": {"input": {"u": "1"}, "output": {"F": "N", "v": "m/s", "p_i": "Pa", "p_o": "Pa"}},
          "controller": {"input": {"F": "N", "F_d": "N", "v": "m/s", "p_i": "Pa", "p_o": "Pa"},
                         "output": {"u": "1"}}}
+
+# the words a slot's variable may go by in another tool's FMU, its name or its description
+WORDS = {"u": "valve command cmd input", "F": "force", "v": "velocity speed", "p_i": "pressure inlet in i a",
+         "p_o": "pressure outlet out o b", "F_d": "force reference demand desired setpoint"}
+DIMENSIONS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 @dataclass
@@ -80,13 +88,17 @@ def interface_check(path, instance=None, names=None):
                     units.append(f"{name} is in {unit_of(var)}, the loop uses {unit}: scale its connection")
         if not missing:
             fits.append(slot)
-            check.notes += [f"fits the {slot} slot"] + units
+            scales = _scales(fmu, slot, {n: fmu.variables[n] for wanted in SLOTS[slot].values() for n in wanted})
+            check.notes += [f"fits the {slot} slot"] + units + ([f"scale: {' '.join(scales)}"] if scales else [])
         elif slot_instance:
             check.problems.append(f"does not fit the {slot} slot: no Real {', '.join(missing)}"
-                                  " (a name map can rename)")
+                                  " (a name map can rename)" + _renaming(fmu, slot, path, prefix="; "))
     if not fits and not slot_instance:
-        check.notes.append("fits neither slot of the loop (plant: input u, outputs F v p_i p_o; controller: "
-                           "inputs F F_d v p_i p_o, output u); it can still be connected by a scenario")
+        hints = [hint for slot in SLOTS for hint in [_renaming(fmu, slot, path)] if hint]
+        check.notes.append("fits neither slot of the loop by name (plant: input u, outputs F v p_i p_o; controller: "
+                           "inputs F F_d v p_i p_o, output u)" + ("" if hints else
+                                                                  "; it can still be connected by a scenario"))
+        check.notes += hints
     direct = sorted(name for name, deps in feeds.items() if deps)
     check.notes.append("outputs depending directly on inputs: " + (", ".join(direct) if direct else "none"))
     silent = sorted(fmu.silent_outputs())
@@ -98,6 +110,71 @@ def interface_check(path, instance=None, names=None):
                        "".join(f"; {kind} variables are not recorded or connected" for kind in sorted(kinds)
                                if FAMILY.get(kind) not in NUMERIC))
     return check
+
+
+def _dimension(fmu, unit):
+    """(SI exponents, factor, offset) of an FMU's unit, by its BaseUnit; a missing or '1' unit is
+    dimensionless; None when the FMU does not define it."""
+    if unit in (None, "", "1"):
+        return (0,) * len(DIMENSIONS), 1.0, 0.0
+    base = fmu.base_units.get(unit)
+    if base is None:
+        return None
+    return tuple(getattr(base, d) for d in DIMENSIONS), float(base.factor), float(base.offset)
+
+
+def _slot_dimension(unit):
+    exponents = BASE_UNITS.get(unit, {})
+    return tuple(exponents.get(d, 0) for d in DIMENSIONS)
+
+
+def _tokens(var):
+    return set(re.split(r"[^a-z0-9]+", f"{var.name} {var.description or ''}".lower())) - {""}
+
+
+def _renaming(fmu, slot, path, prefix=""):
+    """The --map and --scale that make the FMU fit `slot`, as one note, or "": each of the slot's variables
+    taken by a Real of the same causality and physical dimension (BaseUnit), the best by its name and
+    description where several have it."""
+    pairs = []
+    for causality, wanted in SLOTS[slot].items():
+        for name, unit in wanted.items():
+            for var in fmu.md.modelVariables:
+                dim = _dimension(fmu, unit_of(var))
+                if var.causality == causality and var.type == "Real" and dim and dim[0] == _slot_dimension(unit):
+                    score = len(_tokens(var) & set(WORDS.get(name, name).lower().split()) | ({name} & {var.name}))
+                    pairs.append((-score, name, var))
+    chosen, used = {}, set()
+    for _, name, var in sorted(pairs, key=lambda p: p[0]):
+        if name not in chosen and var.name not in used:
+            chosen[name], used = var, used | {var.name}
+    if len(chosen) < sum(len(wanted) for wanted in SLOTS[slot].values()):
+        return ""
+    maps = [f"--map {slot}.{name}={chosen[name].name}" for wanted in SLOTS[slot].values() for name in wanted
+            if chosen[name].name != name]
+    options = " ".join(maps + _scales(fmu, slot, chosen))
+    return f"{prefix}it fits the {slot} slot renamed and scaled: hydraulic-vsc run --{slot} {path} {options}" \
+        if options else ""
+
+
+def _scales(fmu, slot, chosen):
+    """--scale options for the connections into and out of the slot's variables `chosen` {slot name: var}
+    whose units differ from the loop's (factor from the FMU's unit definitions)."""
+    other = "controller" if slot == "plant" else "plant"
+    options = []
+    for causality, wanted in SLOTS[slot].items():
+        for name, unit in wanted.items():
+            var = chosen[name]
+            dim = _dimension(fmu, unit_of(var))
+            if unit_of(var) in (None, unit) or dim is None or dim[1:] == (1.0, 0.0):
+                continue
+            factor, offset = dim[1:]
+            if causality == "output":   # into the other FMU's input, in the loop's unit
+                dest = f"{other}.{name}"
+            else:                       # into this FMU's input, from the loop's unit
+                dest, factor, offset = f"{slot}.{name}", 1.0 / factor, -offset / factor
+            options.append(f"--scale {dest}={factor:.12g}" + (f",{offset:.12g}" if offset else ""))
+    return options
 
 
 def describe(path):

@@ -54,7 +54,8 @@ def test_the_c_plant_takes_the_plants_place(c_plant, tmp_path, fmu_dir):
 
 def test_units_that_differ_need_a_factor(c_plant, tmp_path, fmu_dir):
     sc = c_scenario(c_plant, tmp_path, connections=[["plant.F", "controller.F"], *SCALED[1:]])
-    with pytest.raises(CosimError, match=r"plant.F \[kN\] -> controller.F \[N\]: the units differ"):
+    with pytest.raises(CosimError, match=r"the units differ on 1 connection\(s\), plant.F \[kN\] -> "
+                                         r"controller.F \[N\]: .*--scale controller.F=1000"):
         api.run(sc, build_dir=fmu_dir)
 
 

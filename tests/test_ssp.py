@@ -139,7 +139,7 @@ def test_validate_reports_each_fmu_and_the_system(archive, c_plant, tmp_path, fm
             dst.writestr(item, data)
     done = subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", "validate", str(broken)], capture_output=True,
                           text=True, timeout=300)
-    assert done.returncode == 1 and "plant.x [m] -> controller.F [N]: the units differ" in done.stdout
+    assert done.returncode == 1 and "the units differ on 1 connection(s), plant.x [m] -> controller.F [N]" in done.stdout
 
 
 @pytest.mark.parametrize("old, new", [

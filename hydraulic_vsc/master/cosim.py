@@ -138,6 +138,7 @@ class CoSimulation:
     def _connect(self, connections, driven):
         """self.connections [(source, dest)] and self.scaling {dest: (factor, offset)}, checked."""
         self.connections, self.scaling = [], {}
+        unscaled = []   # connections whose units differ: all named in one error
         pairs = [(a, b, scaling) for c in connections for source, dest, scaling in [parse_connection(c)]
                  for a, b in self._elementwise(source, dest)]
         for source, dest, scaling in pairs:
@@ -153,14 +154,12 @@ class CoSimulation:
             _drive(driven, dest, source)
             units = unit_of(src), unit_of(dst)
             if scaling is None and None not in units and units[0] != units[1]:
-                hint = self._conversion(source, dest, *units)
-                raise CosimError(f"{source} [{units[0]}] -> {dest} [{units[1]}]: the units differ; give the "
-                                 f"connection a factor (and offset): dest = factor * source + offset" +
-                                 (f" (their unit definitions say factor {hint[0]:g}, offset {hint[1]:g})"
-                                  if hint else ""))
+                unscaled.append((source, dest, units, self._conversion(source, dest, *units)))
             self.connections.append((source, dest))
             if scaling is not None:
                 self.scaling[dest] = scaling
+        if unscaled:
+            raise CosimError(unscaled_message(unscaled))
 
     def _elementwise(self, source, dest):
         """[(source, dest)]: two FMI 3.0 arrays of one shape connected element by element, else as given."""
@@ -356,6 +355,19 @@ class CoSimulation:
             return column
         factor, offset = self.scaling[dest]
         return lambda t: factor * values[column] + offset
+
+
+def unscaled_message(unscaled):
+    """One line naming every connection [(source, dest, (unit, unit), (factor, offset) or None)] whose units
+    differ, with the --scale that the FMUs' unit definitions imply for each."""
+    named = ", ".join(f"{s} [{a}] -> {d} [{b}]" for s, d, (a, b), _ in unscaled)
+    scales = " ".join(f"--scale {d}={f:.12g}" + (f",{o:.12g}" if o else "") for _, d, _, hint in unscaled
+                      if hint for f, o in [hint])
+    unknown = [d for _, d, _, hint in unscaled if not hint]
+    return (f"the units differ on {len(unscaled)} connection(s), {named}: give each a factor (and offset), "
+            f"dest = factor * source + offset" + (f"; their unit definitions say {scales}" if scales else "") +
+            (f"; no unit definitions give the factor for {', '.join(unknown)}" if unknown else "") +
+            ' (in a scenario: {"from": ..., "to": ..., "factor": ...})')
 
 
 def check_loop_settings(tolerance, loop_tolerance, loop_passes):

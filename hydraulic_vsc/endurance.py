@@ -15,7 +15,8 @@ from pathlib import Path
 # the modules a plain `run` must not load: plots, the report, the sweeps, SSP, and what they pull in
 # a name here covers the modules whose names begin with it (report: report_figures, report_faults, reporting)
 NOT_FOR_RUN = ("matplotlib", "scipy", "hydraulic_vsc.analysis.report", "hydraulic_vsc.analysis.beyond",
-               "hydraulic_vsc.analysis.plots", "hydraulic_vsc.sweep", "hydraulic_vsc.ssp")
+               "hydraulic_vsc.analysis.plots", "hydraulic_vsc.sweep", "hydraulic_vsc.ssp",
+               "hydraulic_vsc.master.isolated", "multiprocessing")
 
 
 def rss():

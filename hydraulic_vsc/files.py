@@ -75,6 +75,16 @@ def stop_of(lines):
     return None
 
 
+def csv_rows(table):
+    """The rows of a 2-D float array as CSV text, each value as repr() gives it (the shortest text that reads back
+    to the same float), as csv.writer writes them: one repr of the nested list, in C, is faster than the writer's
+    row by row."""
+    if not len(table):
+        return ""
+    text = repr(table.tolist())
+    return text[2:-2].replace("], [", "\r\n").replace(", ", ",") + "\r\n"
+
+
 class StreamingCSV:
     """A result CSV written as the run goes (a sink for CoSimulation.run): rows are appended to the
     `.NAME.partial` file and flushed; close() renames it to its final name, ending with a line
@@ -103,7 +113,7 @@ class StreamingCSV:
 
     def write(self, times, rows):
         def append():
-            self.writer.writerows(np.column_stack([times, rows]).tolist())
+            self.file.write(csv_rows(np.column_stack([times, rows])))
             self.file.flush()
         self._guard(append)
 

@@ -27,7 +27,6 @@ from .errors import CosimError, did_you_mean
 from .fmu import FMU
 from .graph import Stage, stages
 from .inputs import table_inputs
-from .isolated import IsolatedFMU
 from .typed import NUMERIC, check_number, family, parse_value
 from ..hvsc_spec.signals import make_signal
 
@@ -117,7 +116,11 @@ class CoSimulation:
             unknown = set(table) - set(fmus)
             if unknown:
                 raise CosimError(f"{label} for unknown instance(s) {', '.join(sorted(unknown))}")
-        load = partial(IsolatedFMU, timeout=timeout) if isolate or timeout is not None else FMU
+        if isolate or timeout is not None:
+            from .isolated import IsolatedFMU   # multiprocessing and subprocess only when asked for
+            load = partial(IsolatedFMU, timeout=timeout)
+        else:
+            load = FMU
         self.fmus = {name: load(path, name, verbose, names.get(name)) for name, path in fmus.items()}
         for instance, stated in (feedthrough or {}).items():
             if not isinstance(stated, (bool, str)) or stated not in FEEDTHROUGH:

@@ -27,7 +27,6 @@ from .errors import CosimError, did_you_mean
 from .fmu import FMU
 from .graph import Stage, stages
 from .inputs import table_inputs
-from .isolated import IsolatedFMU
 from .typed import NUMERIC, check_number, family, parse_value
 from ..hvsc_spec.signals import make_signal
 
@@ -117,7 +116,11 @@ class CoSimulation:
             unknown = set(table) - set(fmus)
             if unknown:
                 raise CosimError(f"{label} for unknown instance(s) {', '.join(sorted(unknown))}")
-        load = partial(IsolatedFMU, timeout=timeout) if isolate or timeout is not None else FMU
+        if isolate or timeout is not None:
+            from .isolated import IsolatedFMU   # multiprocessing and subprocess only when asked for
+            load = partial(IsolatedFMU, timeout=timeout)
+        else:
+            load = FMU
         self.fmus = {name: load(path, name, verbose, names.get(name)) for name, path in fmus.items()}
         for instance, stated in (feedthrough or {}).items():
             if not isinstance(stated, (bool, str)) or stated not in FEEDTHROUGH:
@@ -138,6 +141,7 @@ class CoSimulation:
     def _connect(self, connections, driven):
         """self.connections [(source, dest)] and self.scaling {dest: (factor, offset)}, checked."""
         self.connections, self.scaling = [], {}
+        unscaled = []   # connections whose units differ: all named in one error
         pairs = [(a, b, scaling) for c in connections for source, dest, scaling in [parse_connection(c)]
                  for a, b in self._elementwise(source, dest)]
         for source, dest, scaling in pairs:
@@ -153,14 +157,12 @@ class CoSimulation:
             _drive(driven, dest, source)
             units = unit_of(src), unit_of(dst)
             if scaling is None and None not in units and units[0] != units[1]:
-                hint = self._conversion(source, dest, *units)
-                raise CosimError(f"{source} [{units[0]}] -> {dest} [{units[1]}]: the units differ; give the "
-                                 f"connection a factor (and offset): dest = factor * source + offset" +
-                                 (f" (their unit definitions say factor {hint[0]:g}, offset {hint[1]:g})"
-                                  if hint else ""))
+                unscaled.append((source, dest, units, self._conversion(source, dest, *units)))
             self.connections.append((source, dest))
             if scaling is not None:
                 self.scaling[dest] = scaling
+        if unscaled:
+            raise CosimError(unscaled_message(unscaled))
 
     def _elementwise(self, source, dest):
         """[(source, dest)]: two FMI 3.0 arrays of one shape connected element by element, else as given."""
@@ -201,7 +203,7 @@ class CoSimulation:
             if var.variability != "tunable":
                 raise CosimError(f"{name} is {var.variability}, not tunable: an event cannot change it")
             try:
-                changes[name] = parse_value(value, var)
+                changes[name] = parse_value(value, var, self._above(name))
             except ValueError as e:
                 raise CosimError(f"event at t = {event['time']:g} s: {split(name)[0]}.{e}") from None
         return float(event["time"]), changes
@@ -243,7 +245,7 @@ class CoSimulation:
             if var.variability == "constant":
                 raise CosimError(f"{name} is a constant and cannot be set")
             try:
-                typed[name] = parse_value(value, var)
+                typed[name] = parse_value(value, var, self._above(name))
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
         return typed
@@ -270,6 +272,11 @@ class CoSimulation:
         if a is None or b is None or any(getattr(a, d) != getattr(b, d) for d in dims):
             return None
         return a.factor / b.factor, (a.offset - b.offset) / b.factor
+
+    def _above(self, name):
+        """The exclusive lower bound the FMU declares for 'instance.name' (FMU.strict), or None."""
+        instance, variable = split(name)
+        return self.fmus[instance].strict.get(variable)
 
     def _var(self, name, causality):
         instance, variable = split(name)
@@ -351,6 +358,19 @@ class CoSimulation:
             return column
         factor, offset = self.scaling[dest]
         return lambda t: factor * values[column] + offset
+
+
+def unscaled_message(unscaled):
+    """One line naming every connection [(source, dest, (unit, unit), (factor, offset) or None)] whose units
+    differ, with the --scale that the FMUs' unit definitions imply for each."""
+    named = ", ".join(f"{s} [{a}] -> {d} [{b}]" for s, d, (a, b), _ in unscaled)
+    scales = " ".join(f"--scale {d}={f:.12g}" + (f",{o:.12g}" if o else "") for _, d, _, hint in unscaled
+                      if hint for f, o in [hint])
+    unknown = [d for _, d, _, hint in unscaled if not hint]
+    return (f"the units differ on {len(unscaled)} connection(s), {named}: give each a factor (and offset), "
+            f"dest = factor * source + offset" + (f"; their unit definitions say {scales}" if scales else "") +
+            (f"; no unit definitions give the factor for {', '.join(unknown)}" if unknown else "") +
+            ' (in a scenario: {"from": ..., "to": ..., "factor": ...})')
 
 
 def check_loop_settings(tolerance, loop_tolerance, loop_passes):

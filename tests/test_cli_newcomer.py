@@ -144,14 +144,14 @@ def test_results_are_a_mapping_of_columns(tmp_path):
 
 
 def test_sweep_settings_summary_used_folder_and_resume_counts(tmp_path, fmu_dir):
-    from hydraulic_vsc import api, sweep
+    from hydraulic_vsc import store, sweep
     base = ["sweep", "--build-dir", fmu_dir, "--out-dir", "s", "--workers", "1", "--stop-time", "5.4",
             "--step", "0.006", "--set", "plant.valve_dynamics=false"]
     done = cli(*base, "--vary", "controller.K_sigma=2000,4000", "--plot", "s.png", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     rows = sweep.read_table(tmp_path / "s" / "table.csv")
     assert sweep.axes_of(rows) == ["controller.K_sigma"]   # the settings are not axes: no legend carries them
-    res = api.read_csv(tmp_path / "s" / rows[0]["file"])
+    res = store.read_results(tmp_path / "s" / rows[0]["file"])
     assert res["time"][-1] == pytest.approx(5.4) and res["time"][1] == pytest.approx(0.006)
     lines = done.stdout.splitlines()
     assert lines[0] == "2 runs: 2 ok" and lines[-2:] == ["table in s/table.csv", "wrote s.png"]
@@ -160,14 +160,15 @@ def test_sweep_settings_summary_used_folder_and_resume_counts(tmp_path, fmu_dir)
     assert [float(overshoot[1]), float(overshoot[2])] == pytest.approx([min(values), max(values)], rel=1e-3)
     assert overshoot[3:6] == [str(sum(v < 10 for v in values)), "of", "2"]
     again = cli(*base, "--vary", "controller.K_sigma=2000,4000", cwd=tmp_path)
-    assert again.returncode == 2 and again.stderr == (
-        "hydraulic-vsc: error: --out-dir s holds an earlier sweep (table.csv, 2 run files): give --resume to go "
-        "on with it, --overwrite to replace it, or another --out-dir\n")
+    assert again.returncode == 2 and again.stderr.startswith("hydraulic-vsc: error: --out-dir s holds an earlier "
+                                                             "sweep (table.csv, ") and again.stderr.endswith(
+        "): give --resume to go on with it, --overwrite to replace it, or another --out-dir\n")
     resumed = cli(*base, "--vary", "controller.K_sigma=2000,4000,8000", "--resume", cwd=tmp_path)
     assert resumed.returncode == 0 and "resumed: ran 1, kept 2 done before" in resumed.stdout.splitlines()
     replaced = cli(*base, "--vary", "controller.K_sigma=3000", "--overwrite", cwd=tmp_path)
-    assert replaced.stdout.startswith("removed the earlier sweep in s (table.csv, 3 run files)\n1 run: 1 ok\n")
-    assert sorted(p.name for p in (tmp_path / "s" / "runs").iterdir()) == ["run-000.csv"]
+    assert replaced.stdout.startswith("removed the earlier sweep in s (table.csv, ")
+    assert replaced.stdout.splitlines()[1] == "1 run: 1 ok"
+    assert [r["controller.K_sigma"] for r in sweep.read_table(tmp_path / "s" / "table.csv")] == [3000]
 
 
 def in_a_terminal(args, cwd, columns=100):

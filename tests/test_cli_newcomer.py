@@ -207,7 +207,7 @@ def test_the_first_run_says_it_builds_with_a_bar_on_a_terminal_only(tmp_path):
     status, shown = in_a_terminal(["run", "s.json", "--build-dir", "b", "--out", "b.csv"], tmp_path)
     elapsed = time.perf_counter() - started
     assert status == 0 and "hydraulic-vsc: building SignalSource into b" in shown
-    assert re.search(r"building: +100%.*\| 1/1 \[\d\d:\d\d<00:00, +[\d.]+s/FMU[],]", shown), shown
+    assert re.search(r"building: +100%.*\| 1/1 \[\d\d:\d\d<00:00, +[\d.]+(s/FMU|FMU/s)[],]", shown), shown
     wall = float(re.search(r"; ([\d.]+) s wall", shown)[1])
     assert wall < 0.5 * elapsed   # the build (most of the process's time) is not the run's
     again = cli("run", "s.json", "--build-dir", "b", "--out", "b.csv", cwd=tmp_path)

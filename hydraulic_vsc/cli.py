@@ -125,15 +125,15 @@ def _progress():
                                         if row["status"] != "ok" else "")
 
 
-def dask_client(address):
-    try:
-        from distributed import Client
-    except ImportError:
-        raise CosimError("--dask needs dask's distributed package: pip install 'hydraulic-vsc[dask]'") from None
-    try:
-        return Client(address, timeout=10)
-    except (OSError, TimeoutError, ValueError) as e:
-        raise CosimError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+def dask_client(args):
+    from .sweep import remote
+    security = None
+    if args.tls_ca_file or args.tls_cert or args.tls_key:
+        from distributed.security import Security
+        security = Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
+                            tls_client_key=args.tls_key, require_encryption=True)
+    return remote.connect(args.dask, timeout=args.dask_wait, wait=args.dask_wait, security=security,
+                          warn=lambda text: print(text, file=sys.stderr))
 
 
 def cmd_sweep(args):
@@ -145,7 +145,7 @@ def cmd_sweep(args):
     keep = store.Keep(args.keep, args.format or "parquet", args.precision)
     if args.plot:
         keep = keep.with_signals(sweep.PLOT_SIGNALS)
-    client = dask_client(args.dask) if args.dask else None
+    client = dask_client(args) if args.dask else None
     bar, ran = _progress(), [0]   # ran: the runs this sweep made (--resume keeps the others)
 
     def progress(done, total, row):
@@ -154,7 +154,7 @@ def cmd_sweep(args):
     try:
         rows, table = sweep.run(scenario, vary=dict(args.vary), **system(args), sample=args.sample or 0,
                                 seed=args.seed, out_dir=args.out_dir, workers=args.workers, progress=progress,
-                                executor=client.get_executor() if client else None, resume=args.resume, keep_rows=False,
+                                dask=client, resume=args.resume, keep_rows=False,
                                 isolate=args.isolate, timeout=args.timeout, reuse=args.reuse, keep=keep,
                                 say=lambda text: print(f"hydraulic-vsc: {text}", file=sys.stderr), **solver(args))
     finally:

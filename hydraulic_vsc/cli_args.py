@@ -206,8 +206,13 @@ def _sweep(sub):
     w.add_argument("--sample", type=_count, metavar="N",
                    help="N draws from the scenario's distributions (normal, uniform) at each grid point")
     w.add_argument("--seed", type=int, default=0, help="the random seed of --sample (default 0)")
-    w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
+    w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tls://host:8786 "
                                                      "(pip install 'hydraulic-vsc[dask]')")
+    w.add_argument("--dask-wait", type=float, default=60.0, metavar="S",
+                   help="seconds to wait for the Dask scheduler, then for a first worker (default 60)")
+    for option, what in (("--tls-ca-file", "the CA certificate"), ("--tls-cert", "this client's certificate"),
+                         ("--tls-key", "this client's private key")):
+        w.add_argument(option, metavar="FILE", help=f"tls:// Dask scheduler: {what} (PEM)")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
     w.add_argument("--resume", action="store_true", help="skip the runs OUT_DIR/table.csv already has as done")
     w.add_argument("--overwrite", action="store_true",

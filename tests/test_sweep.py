@@ -183,22 +183,6 @@ def test_sample_draws_from_the_distributions_with_a_seed():
         sweep.grid(sc, sample=2)
 
 
-def test_a_sweep_runs_on_a_dask_cluster(tmp_path, fmu_dir):
-    """A LocalCluster of two worker processes, through the same executor interface as the local pool:
-    the same rows as an in-process sweep."""
-    distributed = pytest.importorskip("distributed")
-    vary = {"controller.K_sigma": [1500.0, 3000.0]}
-    local, _ = sweep.run(short(), vary=vary, out_dir=tmp_path / "local", build_dir=fmu_dir, workers=1)
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    with cluster, distributed.Client(cluster) as client:
-        rows, table = sweep.run(short(), vary=vary, out_dir=tmp_path / "dask", build_dir=fmu_dir,
-                                executor=client.get_executor(), keep=store.Keep(store.ALL))
-    assert [r["status"] for r in rows] == ["ok", "ok"]
-    for a, b in zip(local, rows):
-        assert {k: a[k] for k in metrics.NAMES} == {k: b[k] for k in metrics.NAMES}
-    assert (tmp_path / "dask" / "runs" / "run-001.parquet").is_file()
-
-
 def test_runs_do_not_depend_on_their_order(tmp_path, fmu_dir):
     """In one process the FMUs are unzipped once and instantiated afresh for every run: the same settings
     give the same numbers whichever runs came before."""

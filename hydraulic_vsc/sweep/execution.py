@@ -195,7 +195,8 @@ class Pool:
 
 
 class Executor(Pool):
-    """A concurrent.futures-style executor given by the caller (its workers must see the FMUs' paths)."""
+    """A concurrent.futures-style executor the caller started and keeps (bench's warm pools); its workers
+    must see the FMUs' paths."""
 
     def __init__(self, executor, slots=None):
         self.pool = executor

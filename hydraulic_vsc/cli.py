@@ -228,6 +228,10 @@ def cmd_plot(args):
 
 
 def cmd_bench(args):
+    if args.dask:
+        from .sweep import benchmark
+        print("\n".join(benchmark.lines(args.build_dir)))
+        return
     from . import bench
     if args.runs < 10:
         raise CosimError(f"--runs must be at least 10 (got {args.runs})")

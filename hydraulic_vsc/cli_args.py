@@ -252,3 +252,6 @@ def _report_and_bench(sub):
     bn.add_argument("--runs", type=_count, default=1000,
                     help="consecutive runs in one process, and runs of a sweep in one worker, to time and weigh "
                          "(default 1000; 10000 for the figure of a night's Monte Carlo study)")
+    bn.add_argument("--dask", action="store_true",
+                    help="only the sweep executors: the local pool against 1 and 2 Dask workers on this machine, "
+                         "and the client's memory over 10,000 runs (a few minutes)")

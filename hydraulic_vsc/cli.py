@@ -230,13 +230,15 @@ def cmd_plot(args):
 def cmd_bench(args):
     if args.dask:
         from .sweep import benchmark
-        print("\n".join(benchmark.lines(args.build_dir)))
+        for line in benchmark.lines(args.build_dir, long_runs=args.runs or 10_000):
+            print(line, flush=True)
         return
     from . import bench
-    if args.runs < 10:
-        raise CosimError(f"--runs must be at least 10 (got {args.runs})")
+    runs = args.runs or 1000
+    if runs < 10:
+        raise CosimError(f"--runs must be at least 10 (got {runs})")
     from .progress import Progress
-    print("\n".join(bench.run(args.build_dir, args.runs, progress=Progress("stage", desc="bench"))))
+    print("\n".join(bench.run(args.build_dir, runs, progress=Progress("stage", desc="bench"))))
 
 
 def cmd_export_ssp(args):

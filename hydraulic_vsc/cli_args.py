@@ -249,9 +249,10 @@ def _report_and_bench(sub):
     bn = sub.add_parser("bench", help="measure a run's cost, where an exchange step's time goes, the plant "
                                        "against a C plant FMU, and integrator designs (about a minute)")
     bn.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
-    bn.add_argument("--runs", type=_count, default=1000,
+    bn.add_argument("--runs", type=_count,
                     help="consecutive runs in one process, and runs of a sweep in one worker, to time and weigh "
-                         "(default 1000; 10000 for the figure of a night's Monte Carlo study)")
+                         "(default 1000; 10000 for the figure of a night's Monte Carlo study; with --dask, "
+                         "the runs of the long sweep, default 10000)")
     bn.add_argument("--dask", action="store_true",
                     help="only the sweep executors: the local pool against 1 and 2 Dask workers on this machine, "
-                         "and the client's memory over 10,000 runs (a few minutes)")
+                         "and the client's memory over --runs runs (default here 10,000; a few minutes)")

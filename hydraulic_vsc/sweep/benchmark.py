@@ -17,12 +17,12 @@ from ..endurance import rss
 SCENARIO = "robustness"
 
 
-def _timed(out, build_dir, runs, stop_time, **where):
+def _timed(out, build_dir, runs, stop_time, progress=None, **where):
     """(wall [s], the client's CPU [s]) of a sweep of `runs` draws cut to stop_time."""
     from . import run
     wall, cpu = time.perf_counter(), time.process_time()
     run(SCENARIO, vary={"stop_time": [stop_time]}, sample=runs, seed=1, out_dir=out, build_dir=build_dir,
-        keep_rows=False, **where)
+        keep_rows=False, progress=progress, **where)
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
@@ -63,11 +63,14 @@ def _cluster(folder, workers):
     return client, processes
 
 
-def measure(build_dir="build", runs=200, stop_time=0.3, memory_runs=10_000):
-    """The figures, each executor warmed first (workers started, FMUs sent and opened), measured in turns."""
+def lines(build_dir="build", runs=100, long_runs=10_000, stop_time=0.3):
+    """The report's lines, each as soon as it is measured; every executor is warmed first (workers started,
+    FMUs sent and opened)."""
     import multiprocessing
+    from ..bench import cpu
     builder.ensure_built(build_dir)
-    figures = {}
+    yield (f"sweep executors on {cpu()}, {os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f} at the "
+           f"start): {runs} runs of `{SCENARIO}` cut to {stop_time:g} s")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         pool = ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"))
@@ -77,12 +80,25 @@ def measure(build_dir="build", runs=200, stop_time=0.3, memory_runs=10_000):
         try:
             for label, how in where.items():
                 _timed(out / "warm", build_dir, 10, stop_time, **how)
+            base = None
             for label, how in where.items():
-                figures[label] = _timed(out / label.replace(" ", "_"), build_dir, runs, stop_time, **how)
-            short, peak_short, _ = _peak_rss(lambda: _timed(out / "short", build_dir, memory_runs // 10, 0.009,
-                                                            dask=clusters[2][0]))
-            (wall, cpu), peak, before = _peak_rss(lambda: _timed(out / "long", build_dir, memory_runs, 0.009,
-                                                                 dask=clusters[2][0]))
+                wall, cpu_s = _timed(out / label.replace(" ", "_"), build_dir, runs, stop_time, **how)
+                base = base or runs / wall
+                yield (f"  {label:<26} {runs / wall:7.2f} runs/s ({runs / wall / base:.2f}x the local pool); "
+                       f"client CPU {cpu_s / runs * 1e3:.2f} ms a run, so one client feeds about "
+                       f"{wall / cpu_s * (2 if '2' in label else 1):.0f} workers of these runs")
+            yield f"the client over {long_runs} runs of 3 steps on 2 Dask workers (resident memory, peak so far):"
+            marks = []
+            start = rss()
+
+            def mark(done, total, row):
+                if done % (long_runs // 10) == 0:
+                    marks.append((done, rss()))
+            (wall, cpu_s), peak, _ = _peak_rss(lambda: _timed(out / "long", build_dir, long_runs, 0.009, mark,
+                                                              dask=clusters[2][0]))
+            yield "  " + ", ".join(f"{done}: {m / 2**20:.0f} MB" for done, m in marks)
+            yield (f"  from {start / 2**20:.0f} MB, peak {peak / 2**20:.0f} MB; {long_runs / wall:.1f} runs/s, "
+                   f"client CPU {cpu_s / long_runs * 1e3:.2f} ms a run")
         finally:
             for client, processes in clusters.values():
                 client.close()
@@ -90,23 +106,3 @@ def measure(build_dir="build", runs=200, stop_time=0.3, memory_runs=10_000):
                     p.terminate()
                     p.wait(30)
             pool.shutdown()
-    return figures, (memory_runs, wall, cpu, peak, before, peak_short)
-
-
-def lines(build_dir="build", runs=200):
-    from ..bench import cpu
-    figures, (n, wall, client_cpu, peak, before, peak_short) = measure(build_dir, runs)
-    out = [f"sweep executors on {cpu()}, {os.cpu_count()} cores: {runs} runs of `{SCENARIO}` cut to 0.3 s, "
-           f"each executor warmed first"]
-    base = runs / figures["local pool, 2 processes"][0]
-    for label, (w, c) in figures.items():
-        out.append(f"  {label:<26} {runs / w:7.1f} runs/s ({runs / w / base:.2f}x the local pool); "
-                   f"client CPU {c / runs * 1e3:.2f} ms a run")
-    per_run = client_cpu / n
-    wall_1, cpu_1 = figures["Dask, 1 worker"]
-    out += [f"client over {n} runs of 3 steps on 2 Dask workers: {n / wall:.0f} runs/s, client CPU "
-            f"{per_run * 1e3:.2f} ms a run; peak RSS {peak / 2**20:.0f} MB ({(peak - before) / 2**20:+.0f} MB "
-            f"over the sweep; {peak_short / 2**20:.0f} MB peak over {n // 10} runs)",
-            f"  one client feeds about {wall_1 / cpu_1:.0f} workers of this CPU on runs of 0.3 s, "
-            f"{2 * wall / client_cpu:.0f} on runs of 3 steps (a run's wall on a worker over the client's CPU a run)"]
-    return out

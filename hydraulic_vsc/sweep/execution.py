@@ -64,7 +64,8 @@ def stop_signals():
 
 def drive(tasks, backend, writer, each=None):
     """Run `tasks` (each (index, ...), in index order) on `backend`, giving each (row, results) to
-    writer.add as it ends, then the row to each(row). Returns (finished count, WorkerDied or None, whether the sweep was stopped)."""
+    writer.add as it ends, then the row to each(row). Returns (finished count, WorkerDied or None, whether
+    the sweep was stopped)."""
     tasks = iter(tasks)
     upcoming = next(tasks, None)
     in_flight = {}   # future -> run index

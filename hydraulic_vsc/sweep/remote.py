@@ -24,6 +24,7 @@ import socket
 import sysconfig
 import time
 import zlib
+from concurrent.futures import CancelledError
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -148,6 +149,8 @@ class Dask:
         except KilledWorker as e:
             return {"run": index, "status": "failed",
                     "error": f"the Dask worker process running it died each time it was tried ({e})"}, None
+        except (CancelledError, OSError) as e:   # the scheduler was lost: the sweep stops, --resume goes on
+            return not_run(index, f"lost with the Dask scheduler ({type(e).__name__})"), None
         return row, unpack(packed)
 
     def interrupt(self, futures):

@@ -206,8 +206,13 @@ def _sweep(sub):
     w.add_argument("--sample", type=_count, metavar="N",
                    help="N draws from the scenario's distributions (normal, uniform) at each grid point")
     w.add_argument("--seed", type=int, default=0, help="the random seed of --sample (default 0)")
-    w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
+    w.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tls://host:8786 "
                                                      "(pip install 'hydraulic-vsc[dask]')")
+    w.add_argument("--dask-wait", type=float, default=60.0, metavar="S",
+                   help="seconds to wait for the Dask scheduler, then for a first worker (default 60)")
+    for option, what in (("--tls-ca-file", "the CA certificate"), ("--tls-cert", "this client's certificate"),
+                         ("--tls-key", "this client's private key")):
+        w.add_argument(option, metavar="FILE", help=f"tls:// Dask scheduler: {what} (PEM)")
     w.add_argument("--out-dir", default="sweep", help="folder for table.csv and runs/ (default: sweep)")
     w.add_argument("--resume", action="store_true", help="skip the runs OUT_DIR/table.csv already has as done")
     w.add_argument("--overwrite", action="store_true",
@@ -244,6 +249,10 @@ def _report_and_bench(sub):
     bn = sub.add_parser("bench", help="measure a run's cost, where an exchange step's time goes, the plant "
                                        "against a C plant FMU, and integrator designs (about a minute)")
     bn.add_argument("--build-dir", default="build", help="where the project's FMUs are built (default: build)")
-    bn.add_argument("--runs", type=_count, default=1000,
+    bn.add_argument("--runs", type=_count,
                     help="consecutive runs in one process, and runs of a sweep in one worker, to time and weigh "
-                         "(default 1000; 10000 for the figure of a night's Monte Carlo study)")
+                         "(default 1000; 10000 for the figure of a night's Monte Carlo study; with --dask, "
+                         "the runs of the long sweep, default 10000)")
+    bn.add_argument("--dask", action="store_true",
+                    help="only the sweep executors: the local pool against 1 and 2 Dask workers on this machine, "
+                         "and the client's memory over --runs runs (default here 10,000; a few minutes)")

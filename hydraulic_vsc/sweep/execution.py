@@ -64,7 +64,8 @@ def stop_signals():
 
 def drive(tasks, backend, writer, each=None):
     """Run `tasks` (each (index, ...), in index order) on `backend`, giving each (row, results) to
-    writer.add as it ends, then the row to each(row). Returns (finished count, WorkerDied or None, whether the sweep was stopped)."""
+    writer.add as it ends, then the row to each(row). Returns (finished count, WorkerDied or None, whether
+    the sweep was stopped)."""
     tasks = iter(tasks)
     upcoming = next(tasks, None)
     in_flight = {}   # future -> run index
@@ -195,7 +196,8 @@ class Pool:
 
 
 class Executor(Pool):
-    """A concurrent.futures-style executor given by the caller (its workers must see the FMUs' paths)."""
+    """A concurrent.futures-style executor the caller started and keeps (bench's warm pools); its workers
+    must see the FMUs' paths."""
 
     def __init__(self, executor, slots=None):
         self.pool = executor

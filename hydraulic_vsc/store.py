@@ -12,11 +12,11 @@ of 9.999 s is 0.5 us off, which would move a reaching time), and the signals at 
 units, whether the run completed and its error travel in the file's metadata.
 """
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
+from .files import atomic_open
 from .master import CosimError, Results
 
 FORMATS = ("csv", "parquet")
@@ -32,22 +32,6 @@ def _pyarrow():
     except ImportError:
         raise CosimError("Parquet results need pyarrow: pip install pyarrow") from None
     return pyarrow
-
-
-def _replace_from_partial(path, write):
-    """write(temporary path), then rename it to `path`: a file under its final name is never half-written."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        write(str(tmp))
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise CosimError(f"cannot write {path}: {e.strerror or e}") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
 
 
 def run_table(results, precision="float64", columns=None, run=-1):
@@ -76,9 +60,10 @@ def write_run(results, path, precision="float64", columns=None, run=-1):
     import pyarrow.parquet as pq
     table = run_table(results, precision, columns, run)
     floats = [f.name for f in table.schema if f.name != "run"]
-    return _replace_from_partial(path, lambda tmp: pq.write_table(
-        table, tmp, compression="zstd", use_byte_stream_split=floats, use_dictionary=["run"],
-        row_group_size=max(1, table.num_rows)))
+    with atomic_open(path, "wb") as f:
+        pq.write_table(table, f, compression="zstd", use_byte_stream_split=floats, use_dictionary=["run"],
+                       row_group_size=max(1, table.num_rows))
+    return Path(path)
 
 
 def _read(path, what, read):
@@ -132,7 +117,9 @@ def write_table(rows, fields, path):
     import pyarrow as pa
     import pyarrow.parquet as pq
     table = pa.table({f: _column([r.get(f) for r in rows], f) for f in fields})
-    return _replace_from_partial(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+    with atomic_open(path, "wb") as f:
+        pq.write_table(table, f, compression="zstd")
+    return Path(path)
 
 
 def read_table(path):

@@ -1,13 +1,13 @@
 """The FMI 3.0 edition of a wrapper (pythonfmu3): the same declarations as FMI 2.0 (fmi2.py) as pythonfmu3
 variables, with what pythonfmu3 leaves out (units with their definitions, min and max, output dependencies)
 added, the independent variable `time`, and its callbacks guarded (guard.py)."""
-from pythonfmu3 import Boolean, Fmi3Slave, Float64, Int32
+from pythonfmu3 import Boolean, Float64, Int32
 from pythonfmu3 import DefaultExperiment as Experiment3
 from pythonfmu3.enums import Fmi3Causality, Fmi3Initial, Fmi3Status, Fmi3Variability
 
 from ..hvsc_spec import BASE_UNITS
 from ..hvsc_spec.bounds import annotate
-from .declared import Declared, bound_text, unit_definitions
+from .declared import bound_text, unit_definitions
 from .guard import guard
 
 _TYPES = {float: Float64, int: Int32, bool: Boolean}

@@ -86,7 +86,6 @@ def export(scenario, fmus, source, out, parameters=None):
     system = ET.SubElement(root, _q("ssd:System"), {"name": "system", "description": scenario.description})
     elements = ET.SubElement(system, _q("ssd:Elements"))
     by_file = {}   # one archive member per FMU file and defaults, shared by its instances
-    members = {}   # instance -> (FMU file, its defaults {FMU name: value} when it is a project FMU)
     for inst, fmu in loaded.items():
         typed = _typed_parameters(inst, fmu, {split(k)[1]: v for k, v in parameters.items() if split(k)[0] == inst})
         defaults = typed if typed and _reads_defaults(fmus[inst]) else {}

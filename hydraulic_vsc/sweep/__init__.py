@@ -68,18 +68,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     instances = reusable(sc, swap, fmus, parameters, first, reuse, isolate or timeout is not None, say)
     tasks = ((i, sc, parameters, point, fmus, window, isolation, instances, keep) for i, point in enumerate(points)
              if i not in kept)
-    if dask is not None:
-        from . import remote
-        backend = remote.Dask(dask, sc, fmus)
-    elif executor is not None:
-        backend = execution.Executor(executor)
-    else:
-        workers = max(1, min(workers or os.cpu_count() or 1, todo or 1))
-        backend = execution.InProcess() if workers == 1 else execution.Pool(workers)
-    rows = []
-    total = len(points)
-
-    ended = [len(kept)]
+    backend = _backend(sc, fmus, dask, executor, workers, todo)
+    rows, total, ended = [], len(points), [len(kept)]
 
     def each(row):
         ended[0] += 1
@@ -94,15 +84,29 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
             finished, died, stopped = execution.drive(tasks, backend, out, each)
     finally:
         table = out.close()
-    rows = sorted(([*kept.values()] if keep_rows else []) + rows, key=lambda r: r["run"])
-    done = len(kept) + finished
+    _raise_if_cut_short(died, stopped, len(kept) + finished, total, table)
+    return sorted(([*kept.values()] if keep_rows else []) + rows, key=lambda r: r["run"]), table
+
+
+def _backend(sc, fmus, dask, executor, workers, todo):
+    """Where the runs go: a Dask cluster, a caller's executor, a local pool, or this process."""
+    if dask is not None:
+        from . import remote
+        return remote.Dask(dask, sc, fmus)
+    if executor is not None:
+        return execution.Executor(executor)
+    workers = max(1, min(workers or os.cpu_count() or 1, todo or 1))
+    return execution.InProcess() if workers == 1 else execution.Pool(workers)
+
+
+def _raise_if_cut_short(died, stopped, done, total, table):
+    """RunFailed when a worker process died, Interrupted when the sweep was stopped: both name the table."""
     if died is not None:
         raise RunFailed(f"a worker process died ({died}); {done} of {total} runs done, table {table} "
                         f"(sweep --resume goes on)", None)
     if stopped:
         raise Interrupted(f"interrupted after {done} of {total} runs; their table is {table} "
                           f"(sweep --resume goes on)", None)
-    return rows, table
 
 
 def tally(table):

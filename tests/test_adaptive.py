@@ -176,7 +176,7 @@ def test_rig_adaptive_meets_the_four_targets(fmu_dir, case):
 def test_rig_adaptive_recovers_from_a_load_that_changes(fmu_dir, factor):
     """F_d = 1000 N held, the load stiffens five-fold (softens to a fifth) at 7.5 s: back within 10 N for good
     within 1 s, the estimate nearer the new load than the old (by a factor: after a softening the fit learns on
-    the transient, where the load's mass term m_a a is not negligible, and ends about a quarter low; the report's
+    the transient, where the load's mass term m_a a is not negligible, and ends about 30 % low; the report's
     change table gives the figure)."""
     sc = dataclasses.replace(api.load_scenario("rig-adaptive"),
                              events=[{"time": 7.5, "set": {"plant.k_e": factor * 75e3}}])

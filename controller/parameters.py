@@ -96,6 +96,9 @@ class ControllerParameters:
                       "v_min (at rest F and x say nothing of k_e)", min=0.0)
     x_min: float = _p(5e-4, "m", "structure 3: no estimate before the fit's weighted standard deviation of x "
                       "exceeds x_min (until then the last estimate, at first k_e, stands)", min=0.0, positive=True)
+    fit_mass: bool = _p(True, None, "structure 3: true, the stiffness fit has the low-passed acceleration as a "
+                        "regressor, F = k x + c v + m a + b, so the load's mass does not bias k on a transient; "
+                        "false, F = k x + c v + b")
     e_reset: float = _p(100.0, "N", "structure 3: a residual of the fit above e_reset is a load change: the fit's "
                         "memory is dropped and starts again", min=0.0, positive=True)
     k_e_min: float = _p(5e3, "N/m", "structure 3: lower bound of the stiffness estimate", min=0.0, positive=True)

@@ -59,6 +59,31 @@ def test_a_fit_of_x_alone_is_biased_by_the_damper():
     assert naive.estimate < 0.97 * 22.5e3
 
 
+def ringing(k, m=12.0, d=1000.0, f=10.0, travel=0.02, ring=0.3, noise=5.0, seed=0):
+    """A step of the load as after a load change: record()'s S with a decaying 10 Hz ringing of 30 % of the travel
+    on it, F = k x + d v + m a (a the mass term, the rig's m_a = 12 kg) with white noise of `noise` N."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 1.0, H)
+    shape = np.clip(t / 0.5, 0.0, 1.0)
+    x = travel * (3 * shape ** 2 - 2 * shape ** 3 + ring * np.exp(-t / 0.15) * np.sin(2 * np.pi * f * t))
+    v = np.gradient(x, H)
+    return list(zip(k * x + d * v + m * np.gradient(v, H) + noise * rng.standard_normal(len(t)), x, v))
+
+
+def test_a_fit_without_the_mass_is_biased_on_a_transient():
+    """The reason for a as a regressor (fit_mass): on a ringing step the mass term m a pulls the fit of x and v
+    about 10 % low; with a the estimate is within 3 % (the difference quotient of the filtered v lags the
+    record's central a by half a sample, and 5 N of noise; measured 1.8 %) and the mass within 10 %."""
+    full = StiffnessEstimator(ControllerParameters(structure=3))
+    naive = StiffnessEstimator(ControllerParameters(structure=3, fit_mass=False))
+    samples = ringing(15e3)
+    feed(full, samples)
+    feed(naive, samples)
+    assert naive.estimate < 0.93 * 15e3
+    assert full.estimate == pytest.approx(15e3, rel=0.03)
+    assert full.slopes[2] == pytest.approx(12.0, rel=0.1)
+
+
 def test_the_estimator_does_not_move_at_rest():
     """At rest (v below v_min, noise on F and v) the fit takes nothing in: the estimate and its memory stay."""
     est = StiffnessEstimator(ControllerParameters(structure=3))
@@ -175,9 +200,9 @@ def test_rig_adaptive_meets_the_four_targets(fmu_dir, case):
 @pytest.mark.parametrize("factor", [5.0, 0.2])
 def test_rig_adaptive_recovers_from_a_load_that_changes(fmu_dir, factor):
     """F_d = 1000 N held, the load stiffens five-fold (softens to a fifth) at 7.5 s: back within 10 N for good
-    within 1 s, the estimate nearer the new load than the old (by a factor: after a softening the fit learns on
-    the transient, where the load's mass term m_a a is not negligible, and ends about 30 % low; the report's
-    change table gives the figure)."""
+    within 1 s, the estimate within 5 % of the new load (the fit learns on the transient, where the load's mass
+    term m_a a is not negligible: a as a regressor keeps it from ending about 30 % low after a softening;
+    measured 0.99 and 1.006 of the new load)."""
     sc = dataclasses.replace(api.load_scenario("rig-adaptive"),
                              events=[{"time": 7.5, "set": {"plant.k_e": factor * 75e3}}])
     res = api.run(sc, build_dir=fmu_dir)
@@ -185,7 +210,7 @@ def test_rig_adaptive_recovers_from_a_load_that_changes(fmu_dir, factor):
     off = np.flatnonzero((t >= 7.5) & (np.abs(F - 1000.0) > 10.0))
     assert len(off) and t[off[-1]] - 7.5 < 1.0
     ratio = res["controller.k_e_hat"][-1] / (factor * 75e3)
-    assert abs(math.log(ratio)) < 0.5 * abs(math.log(factor))
+    assert ratio == pytest.approx(1.0, rel=0.05)
 
 
 def test_the_position_input_serves_the_estimate(fmu_dir):

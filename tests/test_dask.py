@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -48,17 +49,17 @@ def same_files(a, b):
             assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
 
-def private_worker(address, folder):
+def private_worker(address, folder, hidden):
     """A Dask worker process (no nanny: its pid is the worker) that cannot see the client's files: in a
-    private mount namespace with a /tmp of its own where the machine allows it (root), else at least in a
-    folder of its own; started outside any checkout."""
+    private mount namespace where the folder `hidden` (the tests' temporary root, with every FMU, scenario
+    and sweep folder of the client) is an empty tmpfs, where the machine allows it (root), else at least in a
+    folder of its own; started outside any checkout. Only `hidden` is covered, not all of /tmp: the project
+    and the interpreter the worker runs (a CI's virtual environment, an editable checkout) may live in /tmp."""
     command = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny", "--nthreads", "1",
                "--local-directory", str(folder)]
     if os.geteuid() == 0 and shutil.which("unshare"):
-        folder = Path("/tmp/worker")
-        command[-1] = str(folder)
         command = ["unshare", "-m", "--propagation", "private", "sh", "-c",
-                   'mount -t tmpfs none /tmp && exec "$@"', "sh", *command]
+                   'mount -t tmpfs none "$0" && exec "$@"', str(hidden), *command]
     Path(folder).mkdir(parents=True, exist_ok=True)
     return subprocess.Popen(command, cwd="/", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -70,8 +71,11 @@ def wait_for_workers(client, n, limit=60):
         time.sleep(0.1)
 
 
-def test_workers_that_share_nothing_give_the_local_sweep_through_a_killed_and_an_added_worker(tmp_path, fmu_dir):
+def test_workers_that_share_nothing_give_the_local_sweep_through_a_killed_and_an_added_worker(tmp_path, fmu_dir,
+                                                                                              tmp_path_factory):
     runs = 16
+    hidden = tmp_path_factory.getbasetemp()
+    outside = Path(tempfile.mkdtemp(prefix="dask-workers-"))   # the workers' own folders, beside what is hidden
     local = tmp_path / "local"
     sweep.run(scenario_file(tmp_path / "ref", runs), out_dir=local, build_dir=fmu_dir, workers=2, keep=ALL)
     # the client's own copies, removed once it has read them: no worker can find them
@@ -79,7 +83,7 @@ def test_workers_that_share_nothing_give_the_local_sweep_through_a_killed_and_an
     path = scenario_file(source, runs)
     shutil.copytree(fmu_dir, source / "build")
     scheduler = distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None)
-    workers = [private_worker(scheduler.scheduler_address, tmp_path / "w1")]
+    workers = [private_worker(scheduler.scheduler_address, outside / "w1", hidden)]
     try:
         with distributed.Client(scheduler.scheduler_address) as client:
             wait_for_workers(client, 1)
@@ -88,7 +92,7 @@ def test_workers_that_share_nothing_give_the_local_sweep_through_a_killed_and_an
                 if done == 1:
                     shutil.rmtree(source)
                 if done == 3:   # a worker joins, then the first one is killed in the middle of a run
-                    workers.append(private_worker(scheduler.scheduler_address, tmp_path / "w2"))
+                    workers.append(private_worker(scheduler.scheduler_address, outside / "w2", hidden))
                     wait_for_workers(client, 2)
                     os.kill(workers[0].pid, signal.SIGKILL)
             rows, table = sweep.run(str(path), out_dir=tmp_path / "dask", build_dir=source / "build", dask=client,
@@ -99,6 +103,7 @@ def test_workers_that_share_nothing_give_the_local_sweep_through_a_killed_and_an
             w.kill()
             w.wait()
         scheduler.close()
+        shutil.rmtree(outside, ignore_errors=True)
     assert [r["status"] for r in rows] == ["ok"] * runs
     same_files(local, tmp_path / "dask")
 

@@ -231,9 +231,12 @@ def limits_text():
             "and takes the offset into its intercept, so a drift during the rest costs nothing, but an offset "
             "comparable to the motion's velocity would. A position input (`x_input`) has no such drift.",
             "- A sudden softening drops the memory; the new fit starts on the transient that follows, where the "
-            "load's mass term m_a a (800 N on 12 kg as the spring lets go) is not small beside F and the filter "
-            "does not remove it: the estimate ends low (the change table's last column), and the corners show "
-            "that a very soft load's recovery is the slowest case (the piston travels far).", ""]
+            "load's mass term m_a a (800 N on 12 kg as the spring lets go) is not small beside F: a fit of F "
+            "against x and v alone ends about 30 % low. The acceleration regressor (`fit_mass`) takes that term, "
+            "so the estimate ends at the new load (the change table's last column); where x, v and a do not "
+            "separate, the fit falls back to x and v. The corners show that a very soft load's recovery is the "
+            "slowest case: at k_e x0.4 with a short valve lag the loop rings about the new load, and the "
+            "estimate, learning on that ringing, drifts away from it or rests on k_e_min.", ""]
 
 
 def summary_line(facts):

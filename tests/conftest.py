@@ -1,3 +1,5 @@
+import importlib.util
+
 import pytest
 
 from hydraulic_vsc import build
@@ -25,3 +27,14 @@ def fmu3_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus3")
     build.ensure_built(out, build.FMUS3, force=True, fmi=3)
     return out / "fmi3"
+
+
+@pytest.fixture(scope="session")
+def editions(fmu_dir, request):
+    """{model: FMU path} of every FMU the project builds: the four FMI 2.0 ones, and their FMI 3.0 editions
+    where pythonfmu3 is installed."""
+    paths = {model: fmu_dir / f"{model}.fmu" for model in build.FMUS}
+    if importlib.util.find_spec("pythonfmu3") is not None:
+        fmu3_dir = request.getfixturevalue("fmu3_dir")
+        paths.update({m: fmu3_dir / f"{m}.fmu" for m in build.FMUS3})
+    return paths

@@ -1,22 +1,10 @@
 """Every declared bound of every FMU the project builds is a value the FMU accepts: a tool that offers a
 parameter's declared min and max (OMSimulator, a Simulink mask, an SSP editor) must not get fmi2Fatal at
 the edge. Each bound is set alone, the others left at their defaults, and the FMU initialised and stepped."""
-import importlib.util
-
 import numpy as np
 import pytest
 
-from hydraulic_vsc import build
 from hydraulic_vsc.master import FMU, CoSimulation
-
-
-@pytest.fixture(scope="module")
-def fmus(fmu_dir, request):
-    paths = {model: fmu_dir / f"{model}.fmu" for model in build.FMUS}
-    if importlib.util.find_spec("pythonfmu3") is not None:
-        fmu3_dir = request.getfixturevalue("fmu3_dir")
-        paths.update({m: fmu3_dir / f"{m}.fmu" for m in build.FMUS3})
-    return paths
 
 
 def bounds(path):
@@ -25,9 +13,9 @@ def bounds(path):
             for which in ("min", "max") if getattr(v, which) is not None]
 
 
-def test_every_declared_bound_is_accepted(fmus):
+def test_every_declared_bound_is_accepted(editions):
     tried, refused = 0, []
-    for model, path in fmus.items():
+    for model, path in editions.items():
         for name, which, value in bounds(path):
             tried += 1
             try:
@@ -38,11 +26,11 @@ def test_every_declared_bound_is_accepted(fmus):
     assert tried >= 15 and not refused, "\n".join(refused)
 
 
-def test_a_strict_bound_is_not_declared_but_still_checked(fmus):
-    plant = FMU(fmus["HydraulicActuator"], "m")
+def test_a_strict_bound_is_not_declared_but_still_checked(editions):
+    plant = FMU(editions["HydraulicActuator"], "m")
     assert plant.variables["A_i"].min is None and plant.variables["d"].min == "0.0"
     with pytest.raises(Exception, match="A_i must be > 0"):
-        CoSimulation({"m": fmus["HydraulicActuator"]}, parameters={"m.A_i": 0.0}).run(0.003, 0.003)
+        CoSimulation({"m": editions["HydraulicActuator"]}, parameters={"m.A_i": 0.0}).run(0.003, 0.003)
 
 
 def test_k_p_zero_is_the_constant_law(fmu_dir):

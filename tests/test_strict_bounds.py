@@ -2,14 +2,12 @@
 description (the tool's annotation, FMI 2.0 and 3.0 alike), each one a value the FMU itself refuses, and checked by
 the master before any run: `--set`, a sweep's grid and its distributions get exit 2 and one line. Another tool's
 FMU, without the annotation, is checked as before."""
-import importlib.util
 import json
 import subprocess
 import sys
 
 import pytest
 
-from hydraulic_vsc import build
 from hydraulic_vsc.controller import ControllerParameters
 from hydraulic_vsc.hvsc_spec.bounds import strict_bounds
 from hydraulic_vsc.master import FMU, CoSimulation, CosimError, RunFailed
@@ -19,15 +17,6 @@ from hydraulic_vsc.plant import PlantParameters
 def cli(*args, cwd):
     return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
                           cwd=cwd, timeout=300)
-
-
-@pytest.fixture(scope="module")
-def editions(fmu_dir, request):
-    paths = {model: fmu_dir / f"{model}.fmu" for model in build.FMUS}
-    if importlib.util.find_spec("pythonfmu3") is not None:
-        fmu3_dir = request.getfixturevalue("fmu3_dir")
-        paths.update({m: fmu3_dir / f"{m}.fmu" for m in build.FMUS3})
-    return paths
 
 
 def test_the_tables_strict_bounds_are_declared(editions):

@@ -59,16 +59,8 @@ def responses(runs, path, title=""):
     fig, (ax_f, ax_s) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6.0))
     for i, ((label, _), (t, F, F_d)) in enumerate(zip(runs, _force_lines(ax_f, runs, 1.2, 0.8))):
         ax_s.plot(t, F - F_d, STYLES[i % len(STYLES)], label=label, lw=1.2)
-    ax_f.set_ylabel("force F [N]")
-    ax_s.set_ylabel("sliding variable sigma = F - F_d [N]")
-    ax_s.set_xlabel("time t [s]")
     ax_s.axhline(0.0, color="0.5", lw=0.6)
-    ax_f.legend(fontsize=8)
-    for ax in (ax_f, ax_s):
-        ax.grid(alpha=0.3)
-    ax_f.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path, plt)
+    return _two_panels(fig, plt, path, title, (ax_f, "force F [N]"), (ax_s, "sliding variable sigma = F - F_d [N]"))
 
 
 def estimate(runs, path, at, title=""):
@@ -82,13 +74,19 @@ def estimate(runs, path, at, title=""):
         ax_f.plot(t[shown], res["plant.F"][shown], STYLES[i % len(STYLES)], label=label, lw=1.2)
         ax_k.semilogy(t[shown], res["controller.k_e_hat"][shown], STYLES[i % len(STYLES)], label=label, lw=1.2)
     ax_f.plot(t[shown], res["controller.F_d"][shown], "k:", lw=0.8, label="F_d")
-    ax_f.set_ylabel("force F [N]")
-    ax_k.set_ylabel("estimate k_e_hat [N/m]")
-    ax_k.set_xlabel("time t [s]")
-    ax_f.legend(fontsize=8)
-    for ax in (ax_f, ax_k):
+    return _two_panels(fig, plt, path, title, (ax_f, "force F [N]"), (ax_k, "estimate k_e_hat [N/m]"))
+
+
+def _two_panels(fig, plt, path, title, top, bottom):
+    """Label, grid, title and save a figure of two panels over time, top (axes, y label) with the legend."""
+    (ax_top, top_label), (ax_bottom, bottom_label) = top, bottom
+    ax_top.set_ylabel(top_label)
+    ax_bottom.set_ylabel(bottom_label)
+    ax_bottom.set_xlabel("time t [s]")
+    ax_top.legend(fontsize=8)
+    for ax in (ax_top, ax_bottom):
         ax.grid(alpha=0.3)
-    ax_f.set_title(title, fontsize=10)
+    ax_top.set_title(title, fontsize=10)
     fig.tight_layout()
     return _save(fig, path, plt)
 

@@ -133,9 +133,14 @@ def test_a_stopped_client_then_resume_and_a_crashing_fmu(tmp_path, fmu_dir):
         assert statuses.count("ok") >= 2 and set(statuses) <= {"ok", "not run"} and len(statuses) < 8 + 1
         sweep.run(str(path), out_dir=tmp_path / "dask", build_dir=fmu_dir, dask=client, resume=True, keep=ALL)
         same_files(local, tmp_path / "dask")
-        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client)
-    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
-    assert "died each time it was tried" in rows[1]["error"]
+        # with --isolate the crash kills the FMU's own process on the worker: that run fails, the others not
+        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "isolated", dask=client, isolate=True)
+        assert [r["status"] for r in rows] == ["ok", "failed", "ok"] and "SIGSEGV" in rows[1]["error"]
+        # without it the worker dies: retried once, then failed. Alone, as Dask counts a death against every run
+        # the worker holds, queued ones too (docs/CLUSTERS.md)
+        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client, vary={"f.mode": [4]})
+    assert [r["status"] for r in rows] == ["failed"]
+    assert "died each time it was tried" in rows[0]["error"]
 
 
 def cli(*args, cwd):

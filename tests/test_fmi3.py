@@ -18,8 +18,6 @@ def declared(path):
     """{name: what the model description says of it, in terms both versions share}, the units' definitions and
     {output: the names of the inputs it depends on}."""
     md = read_model_description(str(path))
-    names = {v.valueReference: v.name for v in md.modelVariables} if md.fmiVersion == "3.0" else \
-        {i: v.name for i, v in enumerate(md.modelVariables, start=1)}
     variables = {v.name: (TYPES.get(v.type, v.type), v.causality, v.variability, v.initial, v.description,
                           v.unit, v.min, v.max) for v in md.modelVariables if v.causality != "independent"}
     units = {u.name: None if u.baseUnit is None else

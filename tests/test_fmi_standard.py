@@ -167,7 +167,7 @@ def test_64_bit_extremes_out_of_a_table_and_one_beyond_refused(wide3, tmp_path):
         assert f"t.csv, column {column}: {column} is {kind} (" in done.stderr and str(value) in done.stderr
     with pytest.raises(CosimError, match=r"w.i is Int64 \(-9223372036854775808 to 9223372036854775807\)"):
         CoSimulation({"w": wide3}, parameters={"w.i": I64[1] + 1})
-    (tmp_path / "d.csv").write_text(f"time,i\n0,9.3e18\n")
+    (tmp_path / "d.csv").write_text("time,i\n0,9.3e18\n")
     with pytest.raises(CosimError, match="column i: 9.3e18 is a whole number beyond 2\\*\\*53 written as a decimal"):
         CoSimulation({"w": wide3}, inputs={"w": "d.csv"}, folder=tmp_path)
 

@@ -11,15 +11,20 @@ the step, which makes it pass the force sensor's noise to the valve (crossover a
   step's final value at T_ref), fed forward as its rate T_ff ahead, F_r' + T_ff F_r'' (T_ff: the valve's
   nominal lateness): with g right the force follows F_r without feedback, so the feedback gains can be a fraction of structure 2's, and the noise they pass with them;
 - the sliding variable is structure 2's integral one on the deviation from the model, e = F - F_r:
-  s = e + z, z' = gamma(e), rate demand r = F_r' - gamma(e) - K_s s, low-passed (T_f) and scaled by g.
+  s = e + z, z' = gamma(e), rate demand r = F_r' - gamma(e) - K_s s, low-passed (n_f stages of T_f) and scaled
+  by g;
+- when the estimate first comes from the data (the fit has seen x_min of motion), s is set to 0: until then g
+  held the nominal k_e, and what the integral z learnt correcting that gain is wrong for the estimate's g (on a
+  stiff load with a long valve lag it held the force back, crossing F_d up to 0.2 s late).
 When the estimator finds that the load changed (a large residual of its fit), the model restarts from the
-measured force, at rest, and s from 0, and returns to F_d critically damped (time constant T_back): the way
-back is the model's, fed forward, not the feedback's.
+measured force, at rest, and s from 0, and returns to F_d critically damped (time constant T_back), with the
+lead: the way back is the model's, fed forward, not the feedback's (without the lead a 70 ms valve overshoots
+the way back by most of the change).
 The model starts at the first sample's measured force. The paper's sigma = F - F_d stays the output sigma.
 """
 import math
 
-from .integral import _Sample, held, low_pass, valve_command
+from .integral import _Sample, held, low_pass_stages, valve_command
 from .law import Command, gamma
 from .parameters import ControllerParameters
 from .stiffness import StiffnessEstimator
@@ -71,25 +76,24 @@ class AdaptiveSlidingMode:
         self.reference = ReferenceModel(params)
         self.estimator = StiffnessEstimator(params)
         self.z = None            # [N]
-        self.r_f = None          # the low-passed rate demand [N/s]
+        self.r_f = None          # the states of the low-pass on the rate demand [N/s]
         self.h = 0.0             # the step since the last sample [s]
 
     def reference_of(self, F: float, F_d: float):
         """(F_r [N], the rate fed forward F_r' + T_ff F_r'' [N/s]) at this sample: of the model's state, or of the
-        measured F at rest at the first sample. No lead on the way back after a restart: the model starts there
-        at the measured force, with an acceleration the lead would turn into a kick."""
+        measured F at rest at the first sample."""
         m = self.reference
         if m.F_r is None:
             return F, self.p.T_ff * reference_frequency(self.p) ** 2 * (F_d - F)
-        return m.F_r, m.rate + (0.0 if m.back else self.p.T_ff * m.acceleration(F_d))
+        return m.F_r, m.rate + self.p.T_ff * m.acceleration(F_d)
 
     def _evaluate(self, F, F_d, v, p_i, p_o, a):
         p = self.p
         F_r, rate = self.reference_of(F, F_d)
         e = F - F_r
         s = 0.0 if self.z is None else e + self.z
-        r_f = low_pass(p.T_f, self.r_f, self.h, rate - gamma(p, e) - p.K_s * s)
-        c = valve_command(p, r_f, v, p_i, p_o, a, self.estimator.estimate)
+        r_f = low_pass_stages(p, self.r_f, self.h, rate - gamma(p, e) - p.K_s * s)
+        c = valve_command(p, r_f[-1], v, p_i, p_o, a, self.estimator.estimate)
         return _Sample(c._replace(sigma=F - F_d), s, r_f, abs(c.u_c + c.u_n) > p.u_max)
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
@@ -111,5 +115,7 @@ class AdaptiveSlidingMode:
         if self.estimator.advance(h, F, x, v) and p.restart:
             self.reference.restart(F)          # a load change: back to F_d along the model, s from 0
             self.z = 0.0
+        elif self.estimator.first_fit:
+            self.z = -e                        # the integral corrected the gain the estimate now corrects
         self.reference.advance(h, F_d)
         self.r_f, self.h = sample.r_f, h

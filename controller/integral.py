@@ -59,10 +59,20 @@ def low_pass(T: float, previous, h: float, value: float) -> float:
     return value if previous is None or lag == 0.0 else (T * previous + h * value) / lag
 
 
+def low_pass_stages(p: ControllerParameters, previous, h: float, value: float) -> tuple:
+    """The states of the n_f first-order stages of T_f in series (low_pass each) after one step, the last one the
+    filter's output; previous None at the first sample."""
+    states = []
+    for n in range(p.n_f):
+        value = low_pass(p.T_f, None if previous is None else previous[n], h, value)
+        states.append(value)
+    return tuple(states)
+
+
 class _Sample(NamedTuple):
     command: Command
     s: float            # the integral sliding variable at this sample [N]
-    r_f: float          # the low-passed rate demand [N/s]
+    r_f: tuple          # the states of the low-pass on the rate demand (low_pass_stages), the last its output [N/s]
     saturated: bool     # |u_c + u_n| > u_max
 
 
@@ -83,7 +93,7 @@ class IntegralSlidingMode:
     def __init__(self, params: ControllerParameters):
         self.p = params
         self.z = None            # [N]; None until the first sample, where s is set to 0
-        self.r_f = None          # the low-passed rate demand [N/s] at the last sample
+        self.r_f = None          # the states of the low-pass on the rate demand [N/s] at the last sample
         self.F_d = None          # the reference at the last sample [N]
         self.h = 0.0             # the step since the last sample [s]
 
@@ -96,8 +106,8 @@ class IntegralSlidingMode:
         jump = self.h == 0.0 or abs(change) > p.F_d_rate_max * self.h
         s = 0.0 if self.z is None else sigma + self.z + (change if jump else 0.0)
         r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
-        r_f = low_pass(p.T_f, self.r_f, self.h, r)
-        c = valve_command(p, r_f, v, p_i, p_o, a)
+        r_f = low_pass_stages(p, self.r_f, self.h, r)
+        c = valve_command(p, r_f[-1], v, p_i, p_o, a)
         return _Sample(c._replace(sigma=sigma), s, r_f, abs(c.u_c + c.u_n) > p.u_max)
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:

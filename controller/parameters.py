@@ -62,6 +62,9 @@ class ControllerParameters:
                          "(0: none, 1: all of it)", min=0.0, max=1.0)
     T_f: float = _p(0.008, "s", "structure 2: time constant of the first-order low-pass on the rate demand "
                     "(0: none)", min=0.0)
+    n_f: int = _p(1, "1", "structures 2 and 3: the low-pass on the rate demand is n_f first-order stages of T_f "
+                  "in series (2: a critically damped second-order filter, which attenuates the hydraulic mode "
+                  "as the square of one stage)", min=1, max=4)
     k_e: float = _p(75e3, "N/m", "structures 2 and 3: the controller's nominal environment stiffness (Table 1), "
                     "which scales the rate demand by 1 + (1 - lambda_v) k_h / k_e (structure 3: the estimate's "
                     "start and fallback)", min=0.0, positive=True)
@@ -78,10 +81,10 @@ class ControllerParameters:
                       "value T_ref after the step", min=0.0, positive=True)
     zeta_ref: float = _p(0.7, "1", "structure 3: damping ratio of the second-order reference model "
                          "(0.7: 4.6 % overshoot)", min=0.05, max=0.95)
-    T_ff: float = _p(0.08, "s", "structure 3: the reference model's rate is fed forward T_ff ahead, "
-                     "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; 0.08 s "
+    T_ff: float = _p(0.085, "s", "structure 3: the reference model's rate is fed forward T_ff ahead, "
+                     "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; 0.085 s "
                      "centres the valve lags 0-100 ms)", min=0.0)
-    T_back: float = _p(0.05, "s", "structure 3: after a load change the reference model restarts from the "
+    T_back: float = _p(0.1, "s", "structure 3: after a load change the reference model restarts from the "
                        "measured force and returns to F_d critically damped with this time constant",
                        min=0.0, positive=True)
     x_input: bool = _p(False, None, "structure 3: true, the stiffness estimate uses the position input x (a "
@@ -94,7 +97,7 @@ class ControllerParameters:
                     min=0.0, positive=True)
     v_min: float = _p(1e-3, "m/s", "structure 3: the fit takes a sample only while the low-passed |v| exceeds "
                       "v_min (at rest F and x say nothing of k_e)", min=0.0)
-    x_min: float = _p(5e-4, "m", "structure 3: no estimate before the fit's weighted standard deviation of x "
+    x_min: float = _p(1e-4, "m", "structure 3: no estimate before the fit's weighted standard deviation of x "
                       "exceeds x_min (until then the last estimate, at first k_e, stands)", min=0.0, positive=True)
     fit_mass: bool = _p(True, None, "structure 3: true, the stiffness fit has the low-passed acceleration as a "
                         "regressor, F = k x + c v + m a + b, so the load's mass does not bias k on a transient; "

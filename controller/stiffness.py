@@ -10,11 +10,19 @@ weighted covariance of F and x over the variance of x. What guards it:
   on k_e, and noise or a velocity offset would otherwise pull the fit. The memory (time constant T_e) is spent
   only while moving, so an estimate learnt on the last step is kept through a long rest.
 - No estimate is taken before x has varied enough (its weighted standard deviation above x_min): until
-  then, and after a reset, the last estimate stands, the nominal k_e at start (the safe fallback).
+  then, and after a reset, the last estimate stands, the nominal k_e at start (the safe fallback). x_min is
+  0.1 mm, 2 % of a 1000 N step's travel on the stiffest load of the range: a stiff load's estimate must come
+  early, because until it does g is too large (0.5 mm left a stiff load with a long valve lag 2-3 times too
+  much gain for a tenth of a second).
+- A slope that is not positive is not a load (on the first samples of a transient, the force rising while the
+  piston is pushed back, the fit can give one): it is not taken, and the last estimate stands; a positive one
+  is bounded to [k_e_min, k_e_max]. Clamping a negative slope to k_e_min took the largest gain there is.
 - A residual of the fit above e_reset (the force off the line by more than a fit of this memory explains) is
-  a load that changed: the memory is dropped and the fit starts again on the new load's data, the last
-  estimate standing until it has enough.
-- The estimate is bounded to [k_e_min, k_e_max].
+  a load that changed: the memory is dropped and the fit starts again on the new load's data. A load that got
+  stiffer carries, at the same position, F / F_line of the force the old line gives there: the estimate is
+  set to that multiple of itself at once (from a line learnt over at least half its memory), since the old,
+  softer estimate would give the valve that much too much gain until the new fit has its x_min of motion. A
+  softer load keeps the old estimate meanwhile, the side of less gain.
 - The load's damper: d v grows with x during a step and would bias a fit of F against x alone (by about d v / F,
   14 % at k_e x0.3 on the nominal rig); v is a second regressor, F = k x + c v + b, and only k is used.
 - The load's mass: m_a a is about 1 % of F on the paper's step, but a fit that learns on the transient after a
@@ -76,6 +84,8 @@ class StiffnessEstimator:
         self.c = [0.0] * len(PAIRS)    # weighted sums about the means of the PAIRS of (x, v, a, F)
         self.resets = 0                # how many times the memory was dropped
         self.residual = 0.0            # filtered F less the fit's prediction at the last sample [N]
+        self.fitting = False           # the memory has given an estimate since it started
+        self.first_fit = False         # its first estimate was taken at the last sample
 
     @property
     def estimate(self) -> float:
@@ -111,6 +121,17 @@ class StiffnessEstimator:
                 return _solve(block, [self._sum(i, 3) for i in range(n)]) + [0.0] * (3 - n)
         return [self._sum(0, 3) / A[0][0], 0.0, 0.0]
 
+    def _drop(self, h, F, x):
+        """A load change at the sample (F [N], x [m]): the memory goes. A load now stiffer carries F / static of
+        the force the old line gives at this position, and the estimate takes that multiple at once; only from
+        a line learnt over at least half its memory (not from the transient after an earlier change)."""
+        mx, _, _, mF = self.mean
+        static = mF + self.estimate * (x - mx)
+        if self.n >= 0.5 * self.p.T_e / h and static != 0.0 and F / static > 1.0:
+            self.fitted = min(self.estimate * F / static, self.p.k_e_max)
+        self.n, self.c, self.fitting = 0.0, [0.0] * len(PAIRS), False
+        self.resets += 1
+
     def advance(self, h: float, F: float, x: float, v: float) -> bool:
         """Take the sample (F [N], x [m], v [m/s]) in, over the step h [s] that follows; True when the memory
         was dropped at it (a load change)."""
@@ -119,14 +140,13 @@ class StiffnessEstimator:
         F_f, x_f, v_f = self.filtered = self._filter(h, F, x, v)
         self.a = 0.0 if v_before is None or h == 0.0 else (v_f - v_before) / h
         sample = (x_f, v_f, self.a, F_f)
-        dropped = False
+        dropped = self.first_fit = False
         if self.informed():
             mx, mv, ma, mF = self.mean
-            k, c, m = self.slopes
+            _, c, m = self.slopes
             self.residual = F_f - mF - self.estimate * (x_f - mx) - c * (v_f - mv) - m * (self.a - ma)
             if abs(self.residual) > p.e_reset:
-                self.n, self.c = 0.0, [0.0] * len(PAIRS)
-                self.resets += 1
+                self._drop(h, F, x)
                 dropped = True
         if abs(v_f) > p.v_min:
             # exponentially weighted least squares, kept as means and sums about them (West's update)
@@ -138,5 +158,8 @@ class StiffnessEstimator:
             self.c = [forget * c + before[i] * after[j] for c, (i, j) in zip(self.c, PAIRS)]
             if self.informed():
                 self.slopes = self._slopes()
-                self.fitted = min(max(self.slopes[0], p.k_e_min), p.k_e_max)
+                if self.slopes[0] > 0.0:          # a load's stiffness
+                    self.first_fit = not self.fitting
+                    self.fitting = True
+                    self.fitted = min(max(self.slopes[0], p.k_e_min), p.k_e_max)
         return dropped

@@ -71,16 +71,17 @@ def ringing(k, m=12.0, d=1000.0, f=10.0, travel=0.02, ring=0.3, noise=5.0, seed=
 
 
 def test_a_fit_without_the_mass_is_biased_on_a_transient():
-    """The reason for a as a regressor (fit_mass): on a ringing step the mass term m a pulls the fit of x and v
-    about 10 % low; with a the estimate is within 3 % (the difference quotient of the filtered v lags the
-    record's central a by half a sample, and 5 N of noise; measured 1.8 %) and the mass within 10 %."""
-    full = StiffnessEstimator(ControllerParameters(structure=3))
-    naive = StiffnessEstimator(ControllerParameters(structure=3, fit_mass=False))
+    """The reason for a as a regressor (fit_mass): on a ringing step (no resets, so the two fits see the same
+    memory) the mass term m a, in phase with the ringing's -x, pulls the fit of x and v low (measured 2.4 %);
+    with a the estimate is within 1.5 % (the difference quotient of the filtered v lags the record's central a
+    by half a sample, and 5 N of noise; measured 1.3 %) and the mass within 10 %."""
+    full = StiffnessEstimator(ControllerParameters(structure=3, e_reset=1e9))
+    naive = StiffnessEstimator(ControllerParameters(structure=3, fit_mass=False, e_reset=1e9))
     samples = ringing(15e3)
     feed(full, samples)
     feed(naive, samples)
-    assert naive.estimate < 0.93 * 15e3
-    assert full.estimate == pytest.approx(15e3, rel=0.03)
+    assert naive.estimate < 0.98 * 15e3
+    assert full.estimate == pytest.approx(15e3, rel=0.015)
     assert full.slopes[2] == pytest.approx(12.0, rel=0.1)
 
 
@@ -106,17 +107,39 @@ def test_the_estimator_resets_on_a_load_change_and_learns_the_new_load():
     x1 = first[-1][1]
     # the stiffer load: the same position now carries 5000 N, and the piston moves back until 1000 N
     after = record(375e3, x0=x1, F0=5000.0, travel=-4000 / 375e3)
-    dropped = feed(est, after)
-    assert 1 <= est.resets <= 2 and dropped.index(True) < 10
+    est_after = []
+    for sample in after:
+        est_after.append((est.advance(H, *sample), est.estimate))
+    dropped = [d for d, _ in est_after]
+    first = dropped.index(True)
+    assert 1 <= est.resets <= 2 and first < 10
+    # at the drop the estimate takes F / F_line of itself, before the new fit has any motion
+    assert est_after[first][1] == pytest.approx(375e3, rel=0.1)
     assert est.estimate == pytest.approx(375e3, rel=0.03)
+
+
+def test_a_softer_load_keeps_the_old_estimate_until_the_new_fit():
+    """The load softens five-fold at rest: the memory is dropped, and until the new fit has x_min of motion the
+    old, stiffer estimate stands (the side of less gain)."""
+    est = StiffnessEstimator(ControllerParameters(structure=3))
+    first = record(75e3, travel=1000 / 75e3)
+    feed(est, first)
+    k = est.estimate
+    after = record(15e3, x0=first[-1][1], F0=200.0, travel=800 / 15e3)
+    states = [(est.advance(H, *sample), est.estimate, est.informed()) for sample in after]
+    first_drop = [d for d, _, _ in states].index(True)
+    assert states[first_drop][1] == k
+    assert est.estimate == pytest.approx(15e3, rel=0.03)
 
 
 def test_the_estimate_stays_within_its_bounds():
     p = ControllerParameters(structure=3, k_e_min=50e3, k_e_max=100e3)
     stiff, negative = StiffnessEstimator(p), StiffnessEstimator(p)
     feed(stiff, record(400e3, travel=1000 / 400e3))
-    feed(negative, record(-20e3, travel=0.01))
-    assert stiff.estimate == 100e3 and negative.estimate == 50e3
+    feed(negative, record(-20e3, d=0.0, travel=0.01))
+    # a negative slope is not a load: never taken, so the nominal k_e stands (clamped, it would be k_e_min, the
+    # largest gain there is)
+    assert stiff.estimate == 100e3 and negative.estimate == 75e3 and negative.fitted is None
 
 
 def test_the_reference_model_first_reaches_the_step_at_t_ref():
@@ -167,6 +190,7 @@ def test_structures_1_and_2_ignore_structure_3s_parameters(fmu_dir):
 @pytest.mark.parametrize("kwargs,name", [
     ({"structure": 3, "T_ref": 0.0}, "T_ref"), ({"structure": 3, "zeta_ref": 1.0}, "zeta_ref"),
     ({"structure": 3, "T_e": 0.0}, "T_e"), ({"structure": 3, "v_min": -1.0}, "v_min"),
+    ({"structure": 3, "n_f": 0}, "n_f"), ({"structure": 2, "n_f": 5}, "n_f"),
     ({"structure": 3, "x_min": 0.0}, "x_min"), ({"structure": 3, "e_reset": 0.0}, "e_reset"),
     ({"structure": 3, "T_back": 0.0}, "T_back"), ({"structure": 3, "T_ff": -0.1}, "T_ff"),
     ({"structure": 3, "T_k": math.nan}, "T_k"), ({"structure": 3, "k_e_min": 2e5, "k_e_max": 1e5}, "k_e_min"),

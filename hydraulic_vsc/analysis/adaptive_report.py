@@ -173,7 +173,7 @@ def verdict_of(ok):
 
 
 def noise_text(p, facts, h=0.003):
-    lag = NOMINAL.tau + p.T_f + h / 2
+    lag = NOMINAL.tau + p.n_f * p.T_f + h / 2
     force, velocity = adaptive_design.noise_floor(p, h, lag)
     p2 = controller_of(api.load_scenario("rig-targets"))
     force2, _ = adaptive_design.noise_floor(p2, h, lag)
@@ -181,7 +181,7 @@ def noise_text(p, facts, h=0.003):
     c1, _ = adaptive_design.feedback(p)
     return ["### The noise floor", "What 5 N of white force noise at 3 ms must do to the force through a feedback "
             f"of this bandwidth, worked by hand (`adaptive_design.noise_floor`): with g right the plant is F' = r "
-            f"behind the lag d = tau + T_f + h/2 = {lag * 1e3:.1f} ms, the noise n reaches F through "
+            f"behind the lag d = tau + n_f T_f + h/2 = {lag * 1e3:.1f} ms, the noise n reaches F through "
             "T = (c1 s + c0)/(s^2 + c1 s + c0), and above the crossover |T|^2 ~ c1^2/(w^2 (1 + d^2 w^2)). The chatter "
             f"metric keeps what lies above {metrics.CUTOFF_HZ:g} Hz (w0 = 2 pi {metrics.CUTOFF_HZ:g} Hz): "
             "RMS = sigma_n c1 sqrt((h/pi) [1/w0 - d (pi/2 - atan(d w0))]) = "

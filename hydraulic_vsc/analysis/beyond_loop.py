@@ -15,12 +15,12 @@ def loop(p, k_e, tau, h):
     The load moves as v = F'/Z with Z = k_e + d s + m_a s^2 (the spring, damper and mass; k_e alone at low
     frequency), and the valve's flow is late by D = exp(-s h/2)/(1 + tau s): F' = D (lambda_v (k_h/Z) F' + g r)
     - (k_h/Z) F', so F'/r = D g / (1 + (k_h/Z)(1 - lambda_v D)); within the layer r = -(K_sigma/phi + K_s) sigma
-    - (K_sigma/phi) K_s (integral of sigma), low-passed by T_f. Linear: the orifices at mid pressure."""
+    - (K_sigma/phi) K_s (integral of sigma), low-passed by n_f stages of T_f. Linear: the orifices at mid pressure."""
     g, a = rate_scale(p), p.K_sigma / p.phi
     s = 1j * np.logspace(-1, 3.5, 4000)
     D = np.exp(-s * h / 2) / (1 + tau * s)
     k = hydraulic_stiffness(p) / (k_e + NOMINAL.d * s + NOMINAL.m_a * s * s)   # the load's impedance, not k_e
-    L = D * g / (1 + k * (1 - p.lambda_v * D)) * (a + p.K_s + a * p.K_s / s) / (s * (1 + p.T_f * s))
+    L = D * g / (1 + k * (1 - p.lambda_v * D)) * (a + p.K_s + a * p.K_s / s) / (s * (1 + p.T_f * s) ** p.n_f)
     i = np.flatnonzero(np.abs(L) >= 1.0)[-1]
     phase = np.degrees(np.unwrap(np.angle(L)))    # from -180 deg at low frequency (two integrators)
     return float(s[i].imag), float(180.0 + phase[i])

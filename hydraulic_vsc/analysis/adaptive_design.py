@@ -97,7 +97,7 @@ def design_text(p, p2, h):
         f"r = F_r' - gamma(e) - K_s s) with K_sigma = {fmt(p.K_sigma)} N/s, phi = {fmt(p.phi)} N, K_s = "
         f"{fmt(p.K_s)} 1/s: within the layer r = -c1 e - c0 (integral of e) with c1 = K_sigma/phi + K_s = "
         f"{c1:.3g} 1/s (structure 2: {c1_2:.3g} 1/s) and c0 = {c0:.3g} 1/s2. The feedback only corrects what the "
-        "estimate and the lead leave, so it is a third of structure 2's, and so is the noise it passes. The rate "
+        "estimate and the lead leave, so it is about a third of structure 2's, and so is the noise it passes. The rate "
         f"demand is low-passed by n_f = {p.n_f} first-order stages of T_f = {fmt(p.T_f * 1e3)} ms: the noise it "
         "passes excites the hydraulic mode (110-190 Hz over the beta range, near the 167 Hz Nyquist frequency "
         "of the 3 ms step), which jacobi's extra step of delay turns from damped to amplified; two stages "

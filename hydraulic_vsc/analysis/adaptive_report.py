@@ -223,20 +223,26 @@ def section(run, figures, facts):
 
 
 def limits_text():
-    return ["### Limits", "- A long valve lag: the lead T_ff is one figure for the whole range, and beyond about "
-            "90 ms the deviation it leaves makes the feedback overshoot (the wide-range misses above are the long "
-            "lags and the stiffest loads). A stiff load with a long lag also crosses F_d early: the estimate has "
-            "too little motion (x_min) in the first tenth of a second, the nominal k_e gives too much gain meanwhile.",
+    return ["### Limits", "- A long valve lag: the lead T_ff is one figure for the whole range. Above about 85 ms "
+            "what it leaves is the feedback's to correct, and the feedback is slow by design: the wide-range "
+            "misses above are such lags with the stiffest loads (F_d crossed late) "
+            "or the softest (overshoot over 10 %). A stiff load is also where the estimate comes last "
+            "(x_min of motion is a larger share of its travel), and until it does g holds the nominal k_e, too "
+            "much gain for it.",
             "- The integrated velocity drifts with a velocity offset; the fit uses it only while the piston moves "
             "and takes the offset into its intercept, so a drift during the rest costs nothing, but an offset "
             "comparable to the motion's velocity would. A position input (`x_input`) has no such drift.",
             "- A sudden softening drops the memory; the new fit starts on the transient that follows, where the "
-            "load's mass term m_a a (800 N on 12 kg as the spring lets go) is not small beside F: a fit of F "
-            "against x and v alone ends about 30 % low. The acceleration regressor (`fit_mass`) takes that term, "
-            "so the estimate ends at the new load (the change table's last column); where x, v and a do not "
-            "separate, the fit falls back to x and v. The corners show that a very soft load's recovery is the "
-            "slowest case: at k_e x0.4 with a short valve lag the loop rings about the new load, and the "
-            "estimate, learning on that ringing, drifts away from it or rests on k_e_min.", ""]
+            "load's mass term m_a a (800 N on 12 kg as the spring lets go) is not small beside F. The "
+            "acceleration regressor (`fit_mass`) takes that term; where x, v and a do not separate, the fit falls "
+            "back to x and v. On a ringing transient the residual can pass e_reset several times, and each time "
+            "the memory restarts: the estimate is then learnt on the last part of the transient only.",
+            "- A stiffening's first estimate, F over the old line's force at the same position, assumes the load "
+            "stiffened about its old rest position x_e; a load whose rest position moves too (a new contact) gets a "
+            "first estimate off by the shift, which the fit corrects once it has its x_min of motion.",
+            "- The slowest recoveries after a load change are at the long-lag corners (the corners' table): the "
+            "way back is fed forward with the one lead T_ff, and what a 70 ms lag leaves rings at the loop's "
+            "crossover with the phase margins above.", ""]
 
 
 def summary_line(facts):

@@ -9,6 +9,8 @@ from hydraulic_vsc import api, store, sweep
 from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError, Results
 
+from test_sweep import short
+
 # values a float64 column must keep to the bit: signed zeros, subnormals, the extremes, a value that float32
 # cannot hold, pi's last bits
 AWKWARD = np.array([0.0, -0.0, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308, 1e-300, 0.1,
@@ -143,32 +145,23 @@ def test_cli_run_format_parquet_and_plot(tmp_path, fmu_dir):
     assert done.returncode == 2 and "--format parquet" in done.stderr
 
 
-def short():
-    """Static valve, step at 0.1 s, 0.6 s long."""
-    sc = api.load_scenario()
-    sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
-    sc.parameters = {"plant.valve_dynamics": False}
-    sc.stop_time = 0.6
-    return sc
-
-
 GAINS = {"controller.K_sigma": [1500.0, 2500.0, 3000.0]}
 
 
 def test_sweep_keeps_the_row_some_signals_or_everything(tmp_path, fmu_dir):
-    rows, table = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "row", build_dir=fmu_dir, workers=1)
+    rows, table = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "row", build_dir=fmu_dir, workers=1)
     assert [r["file"] for r in rows] == ["", "", ""] and not any((tmp_path / "row" / "runs").iterdir())
     assert store.read_table(tmp_path / "row" / "table.parquet") == sweep.read_table(table)
-    everything, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "all", build_dir=fmu_dir, workers=1,
+    everything, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "all", build_dir=fmu_dir, workers=1,
                               keep=store.Keep(store.ALL))
-    some, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "some", build_dir=fmu_dir, workers=1,
+    some, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "some", build_dir=fmu_dir, workers=1,
                         keep=store.Keep("plant.F,controller.sigma"))
-    small, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path / "f32", build_dir=fmu_dir, workers=1,
+    small, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "f32", build_dir=fmu_dir, workers=1,
                          keep=store.Keep(store.ALL, precision="float32"))
     for a, b, c, r in zip(everything, some, small, rows):
         assert {k: a[k] for k in metrics.NAMES} == {k: r[k] for k in metrics.NAMES}   # the same runs
         whole = store.read_results(tmp_path / "all" / a["file"])
-        direct = api.run(short(), set={"controller.K_sigma": a["controller.K_sigma"]}, build_dir=fmu_dir)
+        direct = api.run(short(0.6), set={"controller.K_sigma": a["controller.K_sigma"]}, build_dir=fmu_dir)
         assert whole.names() == direct.names()
         assert all(np.array_equal(bits(whole[n]), bits(direct[n])) for n in direct.names())
         part = store.read_results(tmp_path / "some" / b["file"])
@@ -180,21 +173,21 @@ def test_sweep_keeps_the_row_some_signals_or_everything(tmp_path, fmu_dir):
     assert np.array_equal(bits(got.column("plant.F").to_numpy()),
                           bits(store.read_results(tmp_path / "all" / everything[2]["file"])["plant.F"]))
     with pytest.raises(CosimError, match="records no plant.G"):
-        sweep.run(short(), vary=GAINS, out_dir=tmp_path / "bad", build_dir=fmu_dir, keep=store.Keep("plant.G"))
+        sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "bad", build_dir=fmu_dir, keep=store.Keep("plant.G"))
 
 
 def test_resume_reads_the_parquet_table(tmp_path, fmu_dir):
-    first, _ = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 2500.0]}, out_dir=tmp_path, build_dir=fmu_dir,
+    first, _ = sweep.run(short(0.6), vary={"controller.K_sigma": [1500.0, 2500.0]}, out_dir=tmp_path, build_dir=fmu_dir,
                          workers=1, keep=store.Keep(["plant.F"]))
     (tmp_path / "table.csv").unlink()   # only the Parquet table is left
     ran = []
-    rows, _ = sweep.run(short(), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+    rows, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
                         keep=store.Keep(["plant.F"]), progress=lambda done, total, row: ran.append(row["run"]))
     assert ran == [2] and [r["file"] for r in rows[:2]] == [r["file"] for r in first]
     assert rows[1]["reaching_time_s"] == first[1]["reaching_time_s"]
     # a sweep that now keeps everything reruns the runs whose files do not hold it
     ran.clear()
-    sweep.run(short(), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+    sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
               keep=store.Keep(store.ALL, format="csv"), progress=lambda done, total, row: ran.append(row["run"]))
     assert sorted(ran) == [0, 1, 2]
 

@@ -11,12 +11,12 @@ from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError
 
 
-def short():
-    """Static valve, step at 0.1 s, 1.6 s long: about 0.3 s of wall time a run."""
+def short(stop_time=1.6):
+    """Static valve, step at 0.1 s, 1.6 s long by default: about 0.3 s of wall time a run."""
     sc = api.load_scenario()
     sc.signals = {"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}}
     sc.parameters = {"plant.valve_dynamics": False}
-    sc.stop_time = 1.6
+    sc.stop_time = stop_time
     return sc
 
 

@@ -20,6 +20,8 @@ OUTPUTS = (("u", "1", "valve command u = u_c + u_n, saturated to +-u_max, eq (22
            ("u_n", "1", "reaching-law part of the command, R / (k_sp xi) (structure 2: the scaled, low-passed "
                         "rate demand, (V_i/beta) g r_f / (k_sp xi))"),
            ("sigma", "N", "sliding variable sigma = F - F_d, eq (9) (every structure)"))
+# parameters added after structure 3's variables, declared after them so that those keep their value references
+LATER = ("n_f",)
 # what the controller believes (ForceController.observed)
 OBSERVED = (("k_e_hat", "N/m", "the load stiffness k_e the rate demand is scaled with: structure 3's estimate (the "
                                "nominal k_e until the piston has moved enough), structures 1 and 2 the nominal k_e"),
@@ -47,7 +49,7 @@ class VSCForceController(Declared):
         for name, unit, text in OUTPUTS:
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
                          getter=lambda name=name: getattr(self.command, name))
-        self.declare_parameters(self.params, self._invalidate)
+        self.declare_parameters(self.params, self._invalidate, skip=LATER)
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
         self.declare(name, float, C.input, text, unit=unit, start=0.0,
@@ -55,6 +57,7 @@ class VSCForceController(Declared):
         for i, (name, unit, text) in enumerate(OBSERVED):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
                          getter=lambda i=i: self.law.observed(self.F, self.F_d, self.x)[i])
+        self.declare_parameters(self.params, self._invalidate, only=LATER)
 
     def _invalidate(self, name=None):
         self._command = None

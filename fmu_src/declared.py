@@ -81,13 +81,15 @@ class Declared:
         if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
             (setter or (lambda value: setattr(self, name, value)))(kind(self._defaults[name]))
 
-    def declare_parameters(self, table, on_change, tunable=()):
-        """Every field of a parameter dataclass instance `table` becomes a parameter, fixed unless named in
-        `tunable`; on_change(name) follows every set. A field that must be strictly above its min (`positive`)
+    def declare_parameters(self, table, on_change, tunable=(), skip=(), only=None):
+        """Every field of a parameter dataclass instance `table` becomes a parameter (those in `only` if given,
+        none in `skip`), fixed unless named in `tunable`; on_change(name) follows every set. A field that must be strictly above its min (`positive`)
         declares no min: FMI's min is inclusive, and a tool that offers the declared bound must get a value
         the FMU accepts; its bound is declared in the tool's annotation instead (hvsc_spec.bounds)."""
         self.strict.update(strict_bounds(table))
         for f in fields(table):
+            if f.name in skip or (only is not None and f.name not in only):
+                continue
             kind = type(f.default)
 
             def setter(value, name=f.name, kind=kind):

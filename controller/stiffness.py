@@ -127,7 +127,7 @@ class StiffnessEstimator:
         a line learnt over at least half its memory (not from the transient after an earlier change)."""
         mx, _, _, mF = self.mean
         static = mF + self.estimate * (x - mx)
-        if self.n >= 0.5 * self.p.T_e / h and static != 0.0 and F / static > 1.0:
+        if self.n * h >= 0.5 * self.p.T_e and static != 0.0 and F / static > 1.0:
             self.fitted = min(self.estimate * F / static, self.p.k_e_max)
         self.n, self.c, self.fitting = 0.0, [0.0] * len(PAIRS), False
         self.resets += 1

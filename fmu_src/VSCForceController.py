@@ -41,14 +41,14 @@ class VSCForceController(Declared):
         self.params = ControllerParameters()
         self.F = self.F_d = self.v = self.x = 0.0
         self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
-        self._command = None
+        self._evaluated = None
         self.law = ForceController(self.params)   # the control law and its memory
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
                          setter=lambda value, name=name: self._set_input(name, value))
         for name, unit, text in OUTPUTS:
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
-                         getter=lambda name=name: getattr(self.command, name))
+                         getter=lambda name=name: getattr((self._evaluated or self.evaluated)[0], name))
         self.declare_parameters(self.params, self._invalidate, skip=LATER)
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
@@ -56,33 +56,36 @@ class VSCForceController(Declared):
                      setter=lambda value: self._set_input("x", value))
         for i, (name, unit, text) in enumerate(OBSERVED):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
-                         getter=lambda i=i: self.law.observed(self.F, self.F_d, self.x)[i])
+                         getter=lambda i=i: (self._evaluated or self.evaluated)[1][i])
         self.declare_parameters(self.params, self._invalidate, only=LATER)
 
     def _invalidate(self, name=None):
-        self._command = None
+        self._evaluated = None
 
     def _set_input(self, name, value):
         setattr(self, name, value)
-        self._command = None
+        self._evaluated = None
 
     @property
-    def command(self):
-        """The command of the current inputs, cached until an input, a parameter or the law's memory changes;
-        reading it changes no memory (do_step's law.advance is what does)."""
-        if self._command is None:
-            self._command = self.law.command(self.F, self.F_d, self.v, self.p_i, self.p_o)
-        return self._command
+    def evaluated(self):
+        """(the command, the observed values) of the current inputs, cached until an input, a parameter or the
+        law's memory changes, so that the outputs read at a step evaluate the law once; reading them changes no
+        memory (do_step's law.advance is what does). The getters read self._evaluated first: the property's call
+        is paid only when it must evaluate."""
+        if self._evaluated is None:
+            self._evaluated = (self.law.command(self.F, self.F_d, self.v, self.p_i, self.p_o),
+                               self.law.observed(self.F, self.F_d, self.x))
+        return self._evaluated
 
     def exit_initialization_mode(self):
         try:
             self.params.validate()
         except ValueError as e:
             self.fail(f"invalid parameter: {e}")
-        self._command = None
+        self._evaluated = None
 
     def do_step(self, current_time, step_size):
         # the law's memory takes in the sample at current_time; the next command depends on it (T_lead, structures 2, 3)
         self.law.advance(step_size, self.F, self.F_d, self.v, self.p_i, self.p_o, self.x)
-        self._command = None
+        self._evaluated = None
         return True

@@ -11,7 +11,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-from .controller import ControllerParameters, control
+from .controller import ControllerParameters, ForceController, control
 from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
 from . import api, build as builder, endurance, studies, yardstick
@@ -75,19 +75,31 @@ def fmi_call_costs(build_dir, n=5000):
         fmu.free()
 
 
-def module_costs(commands, h=0.003):
-    """us per 3 ms step of the plant module (the baseline's own commands) and per call of the law."""
+def module_costs(res, h=0.003):
+    """us per 3 ms step of the plant module (the run `res`'s own commands), of the law's step as the controller
+    FMU takes it (the sampled controller's command, observed values and advance, on the run's own samples),
+    and per call of eq (22) alone."""
+    commands = res["plant.u"][:-1]
     m = HydraulicActuator(PlantParameters())
     t = time.perf_counter()
     for u in commands:
         m.set_command(u)
         m.advance(h)
     plant_us = (time.perf_counter() - t) / len(commands) * 1e6
-    p, n = ControllerParameters(), 20000
+    p = ControllerParameters()
+    law = ForceController(p)
+    samples = list(zip(*(res[f"controller.{x}"][:-1].tolist() for x in ("F", "F_d", "v", "p_i", "p_o", "x"))))
+    t = time.perf_counter()
+    for F, F_d, v, p_i, p_o, x in samples:
+        law.command(F, F_d, v, p_i, p_o)
+        law.observed(F, F_d, x)
+        law.advance(h, F, F_d, v, p_i, p_o, x)
+    law_us = (time.perf_counter() - t) / len(samples) * 1e6
+    n = 20000
     t = time.perf_counter()
     for _ in range(n):
         control(p, 500.0, 1000.0, 0.01, 1.0e7, 8.0e6)
-    return plant_us, (time.perf_counter() - t) / n * 1e6
+    return plant_us, law_us, (time.perf_counter() - t) / n * 1e6
 
 
 def rk4_model(substeps):
@@ -218,8 +230,8 @@ def measure(build_dir, runs, stage=lambda what: None):
         stage("FMI calls")
         m.calls = fmi_call_costs(build_dir)
         stage("the modules")
-        costs = [module_costs(res["plant.u"][:-1]) for _ in range(3)]   # the best of three, as the loop's
-        m.plant_us, m.law_us = min(c[0] for c in costs), min(c[1] for c in costs)
+        costs = [module_costs(res) for _ in range(3)]   # the best of three, as the loop's
+        m.plant_us, m.law_us, m.eq22_us = (min(c[i] for c in costs) for i in range(3))
         ours = builder.fmu_path("HydraulicActuator", build_dir)
         m.kernel = FMU(ours, "plant").md.generationTool
         stage("the plants alone")
@@ -261,7 +273,8 @@ def _budget_lines(m):
         plant = [f"  plant integration (module, Dormand-Prince 5(4), rtol 1e-6)  {m.plant_us:7.1f} us",
                  f"  the rest: the master's bookkeeping, the wrappers' variable access  {rest - m.plant_us:7.1f} us"]
     return ["where an exchange step's time goes (gauss-seidel, two FMUs):",
-            f"  control law (module)                                        {m.law_us:7.1f} us",
+            f"  control law (module: command, observed values, advance; eq (22) alone {m.eq22_us:.1f})  "
+            f"{m.law_us:7.1f} us",
             f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
             f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us", *plant, ""]
 

@@ -121,7 +121,9 @@ static void *resolve(const char *name) {
     return load() ? dlsym(wrapper, name) : NULL;
 }
 
-#define CALL(name, ...) { name##TYPE *f = (name##TYPE *)resolve(#name); return f ? f(__VA_ARGS__) : FAILED; }
+/* each function's address is looked up once: dlsym at every call was a sixth of a getReal's cost */
+#define CALL(name, ...) { static name##TYPE *f; if (!f) f = (name##TYPE *)resolve(#name); \
+                          return f ? f(__VA_ARGS__) : FAILED; }
 
 #if HVSC_FMI == 3
 const char *fmi3GetVersion(void) { return fmi3Version; }

@@ -5,6 +5,7 @@ Everything an exchange needs is made before the first one: per FMU a reader of i
 writer of its driven inputs over ctypes arrays (master.typed), and per input where its value comes from.
 """
 import math
+import struct
 import time
 from typing import Callable, NamedTuple
 
@@ -88,6 +89,7 @@ class _Exchanges:
         self.times = t0 + h * np.arange(n + 1)
         self.recorded = self.sent = 0   # rows recorded, and given to the sink
         self.stopped = None   # (instance, time) of an FMU that asked to end the simulation
+        self.fetchers = {}    # id(port) -> its fetch(t) (fetcher), made when the loop starts
 
     def flush(self):
         """Give the sink the rows not yet given to it."""
@@ -112,12 +114,20 @@ class _Exchanges:
                                    if f"{inst}.{x}" not in self.index],
                        stopped=self.stopped)
 
+    def fetcher(self, p):
+        """fetch(t): the port's outputs read into the values, made once; CosimError if one is not finite."""
+        values, outputs, get = self.values, p.outputs, p.read
+
+        def fetch(t):
+            got = get()
+            values[outputs] = got
+            if not math.isfinite(sum(got)):
+                bad = next(c for c in self.columns[outputs] if not math.isfinite(values[self.index[c]]))
+                raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
+        return fetch
+
     def read(self, p, t):
-        values = self.values
-        values[p.outputs] = p.read()
-        if not math.isfinite(sum(values[p.outputs])):
-            bad = next(c for c in self.columns[p.outputs] if not math.isfinite(values[self.index[c]]))
-            raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
+        self.fetchers[id(p)](t)
 
     def visit(self, loop, t, every=False):
         """One pass over the loop's members: each takes its inputs from the current values and is read again.
@@ -221,13 +231,42 @@ class _Exchanges:
                    if p.read and not (p.feeds and later and id(p) not in in_loop)]
         return visits, reading
 
+    def visitor(self, visit, most, loop_tolerance, loop_passes):
+        """visit(t): one visit of an exchange, made once: a _Loop solved (its passes counted in `most`), or a
+        port's driven inputs set from their sources and its outputs read again if they depend on them; None if
+        there is nothing to do."""
+        values = self.values
+        if visit.__class__ is _Loop:
+            def solve(t):
+                most[visit.description] = max(most[visit.description],
+                                              self.solve(visit, t, loop_tolerance, loop_passes))
+            return solve
+        p = visit
+        fetch = self.fetchers[id(p)] if p.feeds else None
+        if not p.write:
+            return fetch
+        sources, inputs, write = p.sources, p.inputs, p.write
+
+        def exchange(t):
+            new = [values[s] if s.__class__ is int else s(t) for s in sources]
+            write(new)
+            for i, v in zip(inputs, new):
+                values[i] = v
+            if fetch:
+                fetch(t)
+        return exchange
+
     def loop(self, plan, stages, real_time, loop_tolerance, loop_passes):
         """The exchanges: events, visits (loops iterated), the row, the steps; the Results."""
         system, values, rows, h, t0, n, sink = self.system, self.values, self.rows, self.h, self.t0, self.n, self.sink
         exact = self.exact
-        read = self.read
+        self.fetchers = {id(p): self.fetcher(p) for p in plan if p.read}
         visits, reading = self.schedule(plan, stages)
         most = {v.description: 0 for v in visits if isinstance(v, _Loop)}
+        exchanges = [f for f in (self.visitor(v, most, loop_tolerance, loop_passes) for v in visits) if f]
+        steps, fetch_after = [p.step for p in plan], [self.fetchers[id(p)] for p in reading]
+        # a row goes into its place in `rows` as packed doubles: numpy's conversion of a list cost more
+        record, width = struct.Struct(f"{len(values)}d").pack_into, len(values) * rows.itemsize
         for p in plan:
             if p.read:
                 values[p.outputs] = p.read()
@@ -250,18 +289,9 @@ class _Exchanges:
                     time.sleep(-late)
                 elif late > h:
                     overruns, worst = overruns + 1, max(worst, late)
-            for p in visits:
-                if p.__class__ is _Loop:
-                    most[p.description] = max(most[p.description], self.solve(p, t, loop_tolerance, loop_passes))
-                    continue
-                if p.write:   # the driven inputs, from their sources
-                    new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
-                    p.write(new)
-                    for i, v in zip(p.inputs, new):
-                        values[i] = v
-                if p.feeds:
-                    read(p, t)
-            rows[k] = values
+            for exchange in exchanges:
+                exchange(t)
+            record(rows, k * width, *values)
             for i, column in exact:
                 column[k] = values[i]
             self.recorded = k + 1
@@ -270,13 +300,13 @@ class _Exchanges:
             if k == n:
                 break
             try:
-                for p in plan:
-                    p.step(t, h)
+                for step in steps:
+                    step(t, h)
             except Terminated as stop:
                 self.last_row(plan, stop, k, t, h)
                 break
-            for p in reading:
-                read(p, t + h)
+            for fetch in fetch_after:
+                fetch(t + h)
         out = self.results(True, "")
         out.loop_s = time.perf_counter() - started
         out.overruns, out.worst_late_s, out.loops = overruns, worst, list(most.items())

@@ -83,9 +83,10 @@ class Declared:
 
     def declare_parameters(self, table, on_change, tunable=(), skip=(), only=None):
         """Every field of a parameter dataclass instance `table` becomes a parameter (those in `only` if given,
-        none in `skip`), fixed unless named in `tunable`; on_change(name) follows every set. A field that must be strictly above its min (`positive`)
-        declares no min: FMI's min is inclusive, and a tool that offers the declared bound must get a value
-        the FMU accepts; its bound is declared in the tool's annotation instead (hvsc_spec.bounds)."""
+        none in `skip`), fixed unless named in `tunable`; on_change(name) follows every set. A field that must
+        be strictly above its min (`positive`) declares no min: FMI's min is inclusive, and a tool that offers
+        the declared bound must get a value the FMU accepts; its bound is declared in the tool's annotation
+        instead (hvsc_spec.bounds)."""
         self.strict.update(strict_bounds(table))
         for f in fields(table):
             if f.name in skip or (only is not None and f.name not in only):

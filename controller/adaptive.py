@@ -9,7 +9,8 @@ the step, which makes it pass the force sensor's noise to the valve (crossover a
   moves with k_e, and the feedback needs no margin for a gain error;
 - the step's shape comes from a noise-free reference model F_r (second order, damping zeta_ref, first reaching a
   step's final value at T_ref), fed forward as its rate T_ff ahead, F_r' + T_ff F_r'' (T_ff: the valve's
-  nominal lateness): with g right the force follows F_r without feedback, so the feedback gains can be a fraction of structure 2's, and the noise they pass with them;
+  nominal lateness): with g right the force follows F_r without feedback, so the feedback gains can be a
+  fraction of structure 2's, and the noise they pass with them;
 - the sliding variable is structure 2's integral one on the deviation from the model, e = F - F_r:
   s = e + z, z' = gamma(e), rate demand r = F_r' - gamma(e) - K_s s, low-passed (n_f stages of T_f) and scaled
   by g;
@@ -69,7 +70,8 @@ class ReferenceModel:
 
 
 class AdaptiveSlidingMode:
-    """Structure 3's memory: the reference model, the estimator, z of s = e + z and the filtered rate demand. command(...) changes nothing; advance(h, ...) takes the sample into the memory."""
+    """Structure 3's memory: the reference model, the estimator, z of s = e + z and the filtered rate demand.
+    command(...) changes nothing; advance(h, ...) takes the sample into the memory."""
 
     def __init__(self, params: ControllerParameters):
         self.p = params

@@ -20,8 +20,8 @@ what the plant's lags make of it: on a ramp sigma settles at 0. With F_d_rate_ma
 ramp at R N/s is followed by gamma(sigma) alone: sigma settles at -R phi / K_sigma within the layer. Wind-up: while u is
 saturated z is not integrated, nor while |s| >= s_max and the integral would drive s further out: s_max is the
 plant-gain correction the structure is designed for, and a limit the controller cannot see (a spool travel stop)
-would otherwise let s grow without bound. r is low-passed (time constant T_f) before the valve: the scaled demand has gain g ~ 180 and would
-otherwise excite the hydraulic mode.
+would otherwise let s grow without bound. r is low-passed (n_f stages of time constant T_f) before the valve:
+the scaled demand has gain g ~ 180 and would otherwise excite the hydraulic mode.
 """
 from typing import NamedTuple
 

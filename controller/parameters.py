@@ -53,8 +53,8 @@ class ControllerParameters:
     # --- the second control structure, beyond the paper (controller/integral.py); eq (22) ignores these
     structure: int = _p(EQ22, "1", "control structure: 1 the paper's eq (22); 2 beyond the paper, an integral "
                         "sliding mode s = sigma + z on a stiffness-scaled, low-passed rate demand that keeps a "
-                        "fraction lambda_v of eq (22)'s velocity term; 3 beyond the paper, structure 2 around a reference model of "
-                        "the step with the rate scale g set by an on-line estimate of the load stiffness k_e "
+                        "fraction lambda_v of eq (22)'s velocity term; 3 beyond the paper, structure 2 around a "
+                        "reference model of the step with the rate scale g set by an on-line estimate of the load stiffness k_e "
                         "(README, docs/REPRODUCTION.md)", min=1, max=3)
     K_s: float = _p(15.0, "1/s", "structure 2: gain on the integral sliding variable s, rate demand "
                     "-gamma(sigma) - K_s s", min=0.0)
@@ -82,8 +82,8 @@ class ControllerParameters:
     zeta_ref: float = _p(0.7, "1", "structure 3: damping ratio of the second-order reference model "
                          "(0.7: 4.6 % overshoot)", min=0.05, max=0.95)
     T_ff: float = _p(0.085, "s", "structure 3: the reference model's rate is fed forward T_ff ahead, "
-                     "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; 0.085 s "
-                     "centres the valve lags 0-100 ms)", min=0.0)
+                     "F_r' + T_ff F_r'', for the valve's lateness (its lag, the low-pass T_f and the integral's; "
+                     "0.085 s centres the valve lags 0-100 ms)", min=0.0)
     T_back: float = _p(0.1, "s", "structure 3: after a load change the reference model restarts from the "
                        "measured force and returns to F_d critically damped with this time constant",
                        min=0.0, positive=True)

@@ -27,8 +27,9 @@ weighted covariance of F and x over the variance of x. What guards it:
   14 % at k_e x0.3 on the nominal rig); v is a second regressor, F = k x + c v + b, and only k is used.
 - The load's mass: m_a a is about 1 % of F on the paper's step, but a fit that learns on the transient after a
   load change (the force and the piston ringing at the new load) sees it large: a fit without it ended 30 % low
-  after the rig's x0.2 softening, 1 % off with it. With fit_mass, a (the difference quotient of the low-passed v, so it is the same filter's view of
-  the acceleration as F and x are) is a third regressor, F = k x + c v + m a + b.
+  after the rig's x0.2 softening, 1 % off with it. With fit_mass, a (the difference quotient of the low-passed
+  v, so it is the same filter's view of the acceleration as F and x are) is a third regressor,
+  F = k x + c v + m a + b.
 - Regressors too nearly collinear for their slopes are left out from the end (a, then v): the fit falls back to
   fewer slopes.
 """

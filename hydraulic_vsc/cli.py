@@ -120,7 +120,7 @@ def summary(results, args, elapsed, values):
 def _progress():
     """A progress bar for runs (progress.Progress), naming the last run that did not end ok."""
     from .progress import Progress
-    bar = Progress("run")
+    bar = Progress("run", terminal_only=True)
     return lambda done, total, row: bar(done, total, f"run {row['run']} {row['status']}"
                                         if row["status"] != "ok" else "")
 
@@ -238,7 +238,7 @@ def cmd_bench(args):
     if runs < 10:
         raise CosimError(f"--runs must be at least 10 (got {runs})")
     from .progress import Progress
-    print("\n".join(bench.run(args.build_dir, runs, progress=Progress("stage", desc="bench"))))
+    print("\n".join(bench.run(args.build_dir, runs, progress=Progress("stage", desc="bench", terminal_only=True))))
 
 
 def cmd_export_ssp(args):

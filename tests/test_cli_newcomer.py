@@ -280,3 +280,16 @@ def test_plot_of_an_empty_file_and_a_c_build_into_no_folder_are_one_line(tmp_pat
     (tmp_path / "Bad.c").write_text("int f( {")
     with pytest.raises(CosimError, match=r"gcc could not compile .*Bad\.c: .*error"):
         yardstick.build("Bad", tmp_path, sources=tmp_path)
+
+
+def test_a_sweeps_progress_bar_is_drawn_on_a_terminal_only(tmp_path, fmu_dir):
+    """A log (stderr a pipe or a file) gets the sweep's own lines, not a bar's redraws; a terminal gets the bar."""
+    from test_interrupt import finish, in_terminal
+    args = ["sweep", "--build-dir", str(fmu_dir), "--vary", "stop_time=5.4", "--vary",
+            "controller.K_sigma=1000,2000", "--workers", "1"]
+    logged = cli(*args, "--out-dir", "logged", cwd=tmp_path)
+    assert logged.returncode == 0, logged.stderr
+    assert "run/s" not in logged.stderr and "\r" not in logged.stderr
+    assert "2 runs: 2 ok" in logged.stdout + logged.stderr
+    status, shown = finish(*in_terminal([*args, "--out-dir", "shown"], tmp_path))
+    assert status == 0 and "run/s" in shown, shown[-2000:]

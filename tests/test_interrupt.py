@@ -1,13 +1,16 @@
 """Every way of interrupting a sweep, through a pseudo-terminal as a user's terminal gives it: the table is
 written with every finished run, the runs stopped are marked not run, the exit status is 130, and --resume
 completes the table."""
+import fcntl
 import json
 import os
 import pty
 import select
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 
 import psutil
@@ -30,9 +33,11 @@ def scenario_file(tmp_path):
 
 
 def in_terminal(args, cwd):
-    """(pid, master fd) of the command started in a new pseudo-terminal, as its foreground process group."""
+    """(pid, master fd) of the command started in a new pseudo-terminal of 24 x 80 (a new one has 0 columns,
+    where a progress bar draws nothing), as its foreground process group."""
     pid, fd = pty.fork()
     if pid == 0:
+        fcntl.ioctl(0, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
         os.chdir(cwd)
         os.execv(sys.executable, [sys.executable, "-m", "hydraulic_vsc.cli", *args])
     return pid, fd

@@ -102,7 +102,7 @@ def test_cli_sweep_table_plot_and_exit_status(tmp_path, fmu_dir):
     path = scenario_file(tmp_path)
     done = cli("sweep", str(path), "--build-dir", str(fmu_dir), "--out-dir", "s", "--plot", "s.png", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "2 runs: 2 ok" in done.stdout and "2/2" in done.stderr
+    assert "2 runs: 2 ok" in done.stdout and "2/2" not in done.stderr   # no progress bar in a pipe
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = sweep.read_table(tmp_path / "s" / "table.csv")
     assert [r["controller.K_sigma"] for r in rows] == [1500, 3000]

@@ -93,11 +93,6 @@ class StiffnessEstimator:
         """k_e [N/m]: the last fitted value, the controller's nominal k_e until there is one."""
         return self.p.k_e if self.fitted is None else self.fitted
 
-    @property
-    def damping(self) -> float:
-        """The fit's coefficient of v [N.s/m] (the damper's part)."""
-        return self.slopes[1]
-
     def informed(self) -> bool:
         """Whether the memory holds enough motion for a fit: the weighted std of x above x_min."""
         return self.n > 0.0 and self.c[0] > self.n * self.p.x_min ** 2

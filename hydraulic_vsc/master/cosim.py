@@ -318,7 +318,7 @@ class CoSimulation:
         tolerance: the relative tolerance given to every FMU's setupExperiment (None: each FMU's
         DefaultExperiment tolerance, or none). loop_tolerance, loop_passes: an algebraic loop is solved
         when the estimated error of the values on its connections is within loop_tolerance (relative to
-        the value, or to its nominal value if larger; stepping._Exchanges.solve), and fails after
+        the value, or to its nominal value if larger; master.loops.solve), and fails after
         loop_passes passes.
         """
         if coupling not in COUPLINGS:

@@ -6,40 +6,11 @@ from pathlib import Path
 from . import pythonfmu_hygiene as imports, typed
 from ..hvsc_spec import bounds
 from .errors import CosimError, Terminated, did_you_mean
+from .logger import INSTANCES, callbacks
 from .unzip import check_archive, unzip_to_temp
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 DISCARD, ERROR = 2, 3
-
-
-_INSTANCES = {}   # instance name -> FMU, for the logger
-_CALLBACKS = []
-
-
-def _callbacks():
-    """The one set of FMI callbacks of this process.
-
-    fmpy's logger proxy formats the FMUs' printf-style messages through a single global function
-    pointer, so every FMU shares one logger, which dispatches on the instance name.
-    """
-    if not _CALLBACKS:
-        from fmpy.fmi1 import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
-
-        def logger(component, instance_name, status, category, message):
-            fmu = _INSTANCES.get(instance_name.decode("utf-8", "replace") if instance_name else "")
-            if fmu is not None:
-                fmu._receive(status, message.decode("utf-8", "replace") if message else "")
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        _CALLBACKS.append(callbacks)  # ctypes callbacks must outlive every instance
-    return _CALLBACKS[0]
 
 
 def _strict_bounds(path):
@@ -77,6 +48,7 @@ class FMU:
     `names` maps the names the system uses to the FMU's own ({"F": "force"}): everything outside this
     class sees only the system's names, so an FMU from another tool takes a slot without renaming.
     """
+    in_process = True   # its FMI functions are this process's to call (master.native)
 
     def __init__(self, path, instance, verbose=False, names=None):
         from fmpy import read_model_description  # fmpy is imported only when an FMU is opened
@@ -96,6 +68,8 @@ class FMU:
             raise CosimError(f"{instance}: {self.path} is not an FMI 2.0 or 3.0 co-simulation FMU "
                              f"(fmiVersion {self.md.fmiVersion})")
         self.fmi3 = self.md.fmiVersion == "3.0"
+        # pythonfmu's binaries take the GIL at every call: the master calls them holding it (typed.prepared)
+        self.python = (self.md.generationTool or "").lower().startswith("pythonfmu")
         if self.fmi3:   # the master speaks FMI 2.0's names for Float64 and Int32 (typed.FAMILY for the others)
             for v in self.md.modelVariables:
                 v.type = typed.FMI3_AS_FMI2.get(v.type, v.type)
@@ -197,7 +171,7 @@ class FMU:
             self._reset()
             return
         self._unzipped = _extracted(self.path, self.md)
-        _INSTANCES[self.instance] = self
+        INSTANCES[self.instance] = self
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
         token = imports.entering(self._unzipped)
@@ -211,7 +185,7 @@ class FMU:
             else:
                 from fmpy.fmi2 import FMU2Slave
                 self._slave = FMU2Slave(**kwargs)
-                self._slave.instantiate(callbacks=_callbacks(), loggingOn=True)
+                self._slave.instantiate(callbacks=callbacks(), loggingOn=True)
         except Exception as e:
             self._slave = None
             raise CosimError(f"{self.instance}: cannot instantiate {self.path.name}: {e}{self._last_log()}") from None
@@ -224,7 +198,7 @@ class FMU:
     def _reset(self):
         """The kept instance back to the state instantiate leaves (fmi2Reset, fmi3Reset), set up for the run."""
         self._parked = False
-        _INSTANCES[self.instance] = self
+        INSTANCES[self.instance] = self
         self.call("reset", time=self._start)
         if not self.fmi3:
             self.call("setupExperiment", tolerance=self._tolerance, startTime=self._start, stopTime=self._stop,
@@ -277,40 +251,54 @@ class FMU:
     def reader(self, names):
         """A function of no arguments returning the current values of the numeric variables `names` (a list,
         Booleans as 0/1); its ctypes arrays are made once: the reader is called at every exchange step."""
-        return typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3, self._failure("get"))
+        return typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("get"),
+                            self.python)
 
     def writer(self, names):
         """A function taking a sequence of numbers for the variables `names`, made once like reader."""
-        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self._failure("set"),
-                            self._held)
+        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("set"),
+                            self.python, self._held)
+
+    def real_call(self, names, direction):
+        """(FMI function, instance, value references, values array) of the one call that gets (`direction`
+        "Get") or sets ("Set") the variables `names`, all Real (Float64) scalars, as typed.real_call."""
+        return typed.real_call(self._slave, [self.variables[x] for x in names], self.fmi3, direction)
+
+    def step_call(self):
+        """(the FMU's doStep function, its instance), for master.native."""
+        return typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep"), self._slave.component
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h, through a prepared call (typed.prepared)."""
         from ctypes import c_bool, c_double, c_void_p
-        component, failed = c_void_p(self._slave.component), self._failure("doStep")
+        component = c_void_p(self._slave.component)
+        do_step = typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep", self.python)
         if not self.fmi3:
-            do_step = typed.prepared(self._slave, "fmi2DoStep")
-
             def step2(t, h):
                 status = do_step(component, c_double(t), c_double(h), 1)
                 if status > typed.WARNING:
-                    if status == DISCARD:
-                        self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
-                    failed(status, t)
+                    self.stepped(status, t, h)
             return step2
-        do_step = typed.prepared(self._slave, "fmi3DoStep")
         event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
         flags = (byref(event), byref(terminate), byref(early), byref(last))
 
         def step(t, h):
             status = do_step(component, c_double(t), c_double(h), True, *flags)
-            if status > typed.WARNING:
-                failed(status, t)
-            if terminate.value or early.value:
-                self._returned3(t, h, terminate.value, early.value, last.value)
+            if status > typed.WARNING or terminate.value or early.value:
+                self.stepped(status, t, h, terminate.value, early.value, last.value)
         return step
 
-    def _failure(self, name):
+    def stepped(self, status, t, h, terminate=False, early=False, last=0.0):
+        """Raise what a doStep(t, h) that did not simply succeed means: CosimError for a status worse than
+        warning, Terminated for an FMU that asks to end the simulation (FMI 2.0: fmi2Discard, then
+        fmi2Terminated; 3.0: terminateSimulation), CosimError for an FMI 3.0 early return (_returned3)."""
+        if status > typed.WARNING:
+            if status == DISCARD and not self.fmi3:
+                self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
+            self.failure("doStep")(status, t)
+        self._returned3(t, h, terminate, early, last)
+
+    def failure(self, name):
         """failed(status, t=None) for a prepared call `name`: raises CosimError naming the FMU, the call, the
         time and the FMU's own account of it (its latest error line, else its latest line), as _guarded does
         for fmpy's calls: an error ends the run, so no error line of an earlier call is there to be taken."""
@@ -386,8 +374,8 @@ class FMU:
                 self._slave.freeInstance()
             finally:
                 self._slave = None
-        if _INSTANCES.get(self.instance) is self:
-            del _INSTANCES[self.instance]
+        if INSTANCES.get(self.instance) is self:
+            del INSTANCES[self.instance]
         imports.released(self._imports)
         self._imports = None
         self._unzipped = None   # the folder stays for the next instance of this FMU (see _extracted)

@@ -26,6 +26,7 @@ class IsolatedFMU(FMU):
 
     timeout: seconds any one FMI call may take before the worker is killed and the run stops (None: no limit).
     """
+    in_process = False   # no FMI function of it is this process's to call (master.native)
 
     def __init__(self, path, instance, verbose=False, names=None, timeout=None):
         super().__init__(path, instance, verbose, names)

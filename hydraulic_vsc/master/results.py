@@ -51,6 +51,7 @@ class Results(Mapping):
     loops: list = field(default_factory=list)  # gauss-seidel: [(loop description, most passes at one exchange)]
     unrecorded: list = field(default_factory=list)   # "instance.variable" of String outputs (not numbers)
     stopped: tuple = None   # (instance, time [s]) of the FMU that asked to end the simulation, if one did
+    native: bool = False    # the exchanges were made in C (master.native), not in Python
 
     def stop_note(self):
         """'stopped by INSTANCE at t = T s', the run having ended where an FMU asked it to; "" otherwise."""

@@ -13,15 +13,10 @@ import numpy as np
 
 from .errors import CosimError, Terminated
 from .results import _STOP, Interrupted, Results, RunFailed
-from . import typed
+from . import loops, native, typed
 from .typed import NUMERIC, family
 
 FLUSH_EVERY = 500   # exchanges between writes to a sink
-# a loop's pass that changes its values by no more than this (relative) is at its solution as far as float64
-# arithmetic resolves it: the ratio of two such changes is rounding noise, not the loop's contraction
-ROUNDING = 1e-14
-
-
 class _Port(NamedTuple):
     """One FMU as the stepping loop sees it: column indices, ready-made FMI accessors."""
     inputs: list        # column index of each driven input
@@ -31,15 +26,7 @@ class _Port(NamedTuple):
     read: Callable      # reads the outputs, or None
     feeds: bool         # gauss-seidel: some output depends directly on inputs, read it again after setting them
     step: Callable      # doStep(t, h)
-
-
-class _Loop(NamedTuple):
-    """An algebraic loop: its members' ports, visited in turn until the values on its connections settle."""
-    description: str
-    ports: list
-    watched: list       # column indices of the loop's connection sources
-    scales: list        # for each: its nominal value (1 if none is declared), the floor of the relative test
-    extrapolate: bool   # all of them Real: Aitken steps between passes (master.stepping._aitken)
+    fmu: object         # the FMU (master.fmu), for master.native
 
 
 def recorded(fmu, causality):
@@ -90,6 +77,7 @@ class _Exchanges:
         self.recorded = self.sent = 0   # rows recorded, and given to the sink
         self.stopped = None   # (instance, time) of an FMU that asked to end the simulation
         self.fetchers = {}    # id(port) -> its fetch(t) (fetcher), made when the loop starts
+        self.native = False   # the exchanges are made in C (master.native)
 
     def flush(self):
         """Give the sink the rows not yet given to it."""
@@ -112,7 +100,7 @@ class _Exchanges:
                        {c: system.unit(c) for c in self.columns},
                        unrecorded=[f"{inst}.{x}" for inst in self.order for x in system.fmus[inst].names("output")
                                    if f"{inst}.{x}" not in self.index],
-                       stopped=self.stopped)
+                       stopped=self.stopped, native=self.native)
 
     def fetcher(self, p):
         """fetch(t): the port's outputs read into the values, made once; CosimError if one is not finite."""
@@ -122,64 +110,17 @@ class _Exchanges:
             got = get()
             values[outputs] = got
             if not math.isfinite(sum(got)):
-                bad = next(c for c in self.columns[outputs] if not math.isfinite(values[self.index[c]]))
-                raise CosimError(f"{bad} is {values[self.index[bad]]} at t = {t:.6g} s")
+                self.not_finite(outputs, t)
         return fetch
+
+    def not_finite(self, outputs, t):
+        """CosimError naming the first of the columns `outputs` (a slice) whose value is not finite, if any."""
+        for c, v in zip(self.columns[outputs], self.values[outputs]):
+            if not math.isfinite(v):
+                raise CosimError(f"{c} is {v} at t = {t:.6g} s")
 
     def read(self, p, t):
         self.fetchers[id(p)](t)
-
-    def visit(self, loop, t, every=False):
-        """One pass over the loop's members: each takes its inputs from the current values and is read again.
-        A member whose inputs are those it has is skipped (at one time point its outputs, as read, cannot
-        change), unless `every`: after an extrapolation the values it would keep are not its outputs."""
-        values = self.values
-        for p in loop.ports:
-            new = [values[s] if s.__class__ is int else s(t) for s in p.sources]
-            if not every and new == [values[i] for i in p.inputs]:
-                continue
-            p.write(new)
-            for i, v in zip(p.inputs, new):
-                values[i] = v
-            if p.read:
-                self.read(p, t)
-
-    def solve(self, loop, t, tolerance, passes):
-        """Iterate the loop until the estimated error of the values on its connections is within `tolerance`
-        (relative to each value, or to its nominal value if larger); the number of passes it took.
-
-        With c the largest relative change of a pass and q the ratio of two successive passes' changes
-        (the loop's contraction), the error left is about c q / |1 - q| (exact for a linear loop of one
-        eigenvalue q > 0, an upper bound for q < 0); a pass that changes nothing beyond rounding
-        (ROUNDING) is done. Every second pass of plain iteration is followed by a vector Aitken step (Irons
-        and Tuck) on a loop of Real connections: exact for a linear loop, it also finds the solution of one
-        whose plain iteration would diverge (|q| > 1), and makes |q| near 1 cost a few passes, not thousands."""
-        values, watched, scales = self.values, loop.watched, loop.scales
-        origin = [values[i] for i in watched]   # where the two passes before an extrapolation start
-        trail, last, q, every = [origin], None, None, False
-        for done in range(1, passes + 1):
-            before = trail[-1]
-            self.visit(loop, t, every)
-            now = [values[i] for i in watched]
-            change = max((abs(a - b) / max(abs(a), abs(b), s) for a, b, s in zip(now, before, scales)), default=0.0)
-            if last is not None and last > 0:   # two passes of plain iteration in a row
-                q = change / last
-            if change <= min(tolerance, ROUNDING) or (q is not None and q != 1.0
-                                                       and change * q / abs(1.0 - q) <= tolerance):
-                return done
-            trail.append(now)
-            last, every = change, False
-            if len(trail) == 3 and loop.extrapolate:
-                guess = _aitken(trail, scales)
-                if guess is not None:
-                    for i, v in zip(watched, guess):
-                        values[i] = v
-                    trail, last, every = [guess], None, True
-                    continue
-            if len(trail) == 3:
-                trail = trail[1:]
-        raise CosimError(f"algebraic loop {loop.description} did not converge at t = {t:.6g} s: a relative "
-                         f"change of {change:.3g} after {passes} passes (tolerance {tolerance:g})")
 
     def apply_events(self, events, t, ports):
         """Set the parameters of the events due at t, then read the changed FMUs' outputs: a tunable
@@ -219,27 +160,27 @@ class _Exchanges:
         self.flush()
 
     def schedule(self, plan, stages):
-        """(the visits of an exchange: ports and _Loops, the ports to read after doStep)."""
+        """(the visits of an exchange: ports and loops.Loops, the ports to read after doStep)."""
         by_instance = dict(zip(self.order, plan))
         # jacobi's stages are the FMUs as listed, without loops: every output is a step old
-        visits = [_loop(s, [by_instance[m] for m in s.members], self.index, self.system) if s.loop else
+        visits = [loops.make(s, [by_instance[m] for m in s.members], self.index, self.system) if s.loop else
                   by_instance[s.members[0]] for s in stages]
         # a direct-feedthrough FMU read again before any user takes its outputs needs no read after doStep;
         # a loop's members are read after it, their outputs being the loop's first guess
-        in_loop = {id(p) for v in visits if isinstance(v, _Loop) for p in v.ports}
+        in_loop = {id(p) for v in visits if isinstance(v, loops.Loop) for p in v.ports}
         reading = [p for p, later in zip(plan, self.system.users_later(self.order))
                    if p.read and not (p.feeds and later and id(p) not in in_loop)]
         return visits, reading
 
     def visitor(self, visit, most, loop_tolerance, loop_passes):
-        """visit(t): one visit of an exchange, made once: a _Loop solved (its passes counted in `most`), or a
+        """visit(t): one visit of an exchange, made once: a loops.Loop solved (its passes counted in `most`), or a
         port's driven inputs set from their sources and its outputs read again if they depend on them; None if
         there is nothing to do."""
         values = self.values
-        if visit.__class__ is _Loop:
+        if visit.__class__ is loops.Loop:
             def solve(t):
                 most[visit.description] = max(most[visit.description],
-                                              self.solve(visit, t, loop_tolerance, loop_passes))
+                                              loops.solve(self, visit, t, loop_tolerance, loop_passes))
             return solve
         p = visit
         fetch = self.fetchers[id(p)] if p.feeds else None
@@ -257,16 +198,15 @@ class _Exchanges:
         return exchange
 
     def loop(self, plan, stages, real_time, loop_tolerance, loop_passes):
-        """The exchanges: events, visits (loops iterated), the row, the steps; the Results."""
-        system, values, rows, h, t0, n, sink = self.system, self.values, self.rows, self.h, self.t0, self.n, self.sink
-        exact = self.exact
+        """The exchanges: events, visits (loops iterated), the row, the steps; the Results. Runs of Real
+        connections without loops make theirs in C (master.native), between the events."""
+        system, values, h, t0, n, sink = self.system, self.values, self.h, self.t0, self.n, self.sink
         self.fetchers = {id(p): self.fetcher(p) for p in plan if p.read}
         visits, reading = self.schedule(plan, stages)
-        most = {v.description: 0 for v in visits if isinstance(v, _Loop)}
-        exchanges = [f for f in (self.visitor(v, most, loop_tolerance, loop_passes) for v in visits) if f]
-        steps, fetch_after = [p.step for p in plan], [self.fetchers[id(p)] for p in reading]
-        # a row goes into its place in `rows` as packed doubles: numpy's conversion of a list cost more
-        record, width = struct.Struct(f"{len(values)}d").pack_into, len(values) * rows.itemsize
+        most = {v.description: 0 for v in visits if isinstance(v, loops.Loop)}
+        fast = None if real_time or most or self.exact else native.exchanges(self, plan, visits, reading)
+        self.native = fast is not None
+        one = self.python_exchange(plan, visits, reading, most, loop_tolerance, loop_passes)
         for p in plan:
             if p.read:
                 values[p.outputs] = p.read()
@@ -276,7 +216,8 @@ class _Exchanges:
             sink.start(["time", *self.columns])
         events = list(system.events)
         ports = dict(zip(self.order, plan))
-        for k in range(n + 1):
+        k = 0
+        while k <= n:
             t = t0 + k * h
             if _STOP.is_set():
                 _STOP.clear()   # consumed: this run stops, a later one in the process runs
@@ -289,28 +230,60 @@ class _Exchanges:
                     time.sleep(-late)
                 elif late > h:
                     overruns, worst = overruns + 1, max(worst, late)
+            if fast is None:
+                stop = one(k, t)
+            else:   # up to the next event, a sink's flush or the end
+                stop = fast.run_to(k, min(k + FLUSH_EVERY, n + 1, _due(events, t0, h, k + 1)))
+            if self.recorded - self.sent >= FLUSH_EVERY or self.recorded == n + 1:
+                self.flush()
+            if stop is not None:
+                at, stop = stop
+                self.last_row(plan, stop, at, t0 + at * h, h)
+                break
+            k = self.recorded
+        out = self.results(True, "")
+        out.loop_s = time.perf_counter() - started
+        out.overruns, out.worst_late_s, out.loops = overruns, worst, list(most.items())
+        return out
+
+    def python_exchange(self, plan, visits, reading, most, loop_tolerance, loop_passes):
+        """one(k, t): exchange point k in Python (visits, the row, the steps, the reads after them); None, or
+        (k, the Terminated of an FMU that asked to end the simulation in the step from t)."""
+        values, rows, exact, n = self.values, self.rows, self.exact, self.n
+        exchanges = [f for f in (self.visitor(v, most, loop_tolerance, loop_passes) for v in visits) if f]
+        steps, fetch_after = [p.step for p in plan], [self.fetchers[id(p)] for p in reading]
+        # a row goes into its place in `rows` as packed doubles: numpy's conversion of a list cost more
+        record, width = struct.Struct(f"{len(values)}d").pack_into, len(values) * rows.itemsize
+
+        def one(k, t):
             for exchange in exchanges:
                 exchange(t)
             record(rows, k * width, *values)
             for i, column in exact:
                 column[k] = values[i]
             self.recorded = k + 1
-            if k + 1 - self.sent >= FLUSH_EVERY or k == n:
-                self.flush()
             if k == n:
-                break
+                return None
             try:
                 for step in steps:
-                    step(t, h)
+                    step(t, self.h)
             except Terminated as stop:
-                self.last_row(plan, stop, k, t, h)
-                break
+                return k, stop
             for fetch in fetch_after:
-                fetch(t + h)
-        out = self.results(True, "")
-        out.loop_s = time.perf_counter() - started
-        out.overruns, out.worst_late_s, out.loops = overruns, worst, list(most.items())
-        return out
+                fetch(t + self.h)
+            return None
+        return one
+
+
+def _due(events, t0, h, k):
+    """The first exchange point from k at which the next of `events` is due (as the loop tests it), or
+    infinity without one."""
+    if not events or not math.isfinite((events[0][0] - t0) / h):
+        return math.inf
+    k = max(k, math.ceil((events[0][0] - t0) / h) - 1)
+    while events[0][0] > t0 + k * h + 1e-9 * h:
+        k += 1
+    return k
 
 
 def _initialize(system, ports, coupling, index, values, t0):
@@ -338,7 +311,7 @@ def _initialize(system, ports, coupling, index, values, t0):
             write=fmu.writer(driven) if driven else None,
             outputs=outputs, read=fmu.reader(outs) if outs else None,
             feeds=coupling == "gauss-seidel" and any(map(fmu.feedthrough().get, outs)),
-            step=fmu.stepper()))
+            step=fmu.stepper(), fmu=fmu))
     return plan
 
 
@@ -354,31 +327,3 @@ def _typed(value, var):
     """A number for fmu.set in initialization mode: Integers and Booleans as Python ints and bools."""
     kind = family(var)
     return value if kind == "Real" else bool(value) if kind == "Boolean" else int(value)
-
-
-def _loop(stage, ports, index, system):
-    """The _Loop of a Stage: the columns its connections carry, and the floor of each one's relative test."""
-    columns = list(index)
-    watched = sorted({index[source] for source, _ in stage.connections})
-    scales = []
-    for i in watched:
-        nominal = getattr(system.variable(columns[i]), "nominal", None)
-        scales.append(abs(float(nominal)) if nominal not in (None, "") and float(nominal) != 0 else 1.0)
-    real = all(family(system.variable(columns[i])) == "Real" for i in watched)
-    return _Loop(stage.describe(), ports, watched, scales, real)
-
-
-def _aitken(trail, scales):
-    """The vector Aitken (Irons-Tuck) extrapolation of x0, x1 = G(x0), x2 = G(x1): x2 - theta (x2 - x1), theta
-    = <d2, d2 - d1> / |d2 - d1|^2, each value weighted by 1 / max(|x2|, its scale); None where it is not
-    defined (d2 = d1: no contraction to extrapolate) or not finite."""
-    x0, x1, x2 = trail
-    w = [1.0 / max(abs(c), s) for c, s in zip(x2, scales)]
-    d2 = [(c - b) * wi for b, c, wi in zip(x1, x2, w)]
-    dd = [(c - 2 * b + a) * wi for a, b, c, wi in zip(x0, x1, x2, w)]
-    norm = sum(v * v for v in dd)
-    if not norm > 0:
-        return None
-    theta = sum(a * b for a, b in zip(d2, dd)) / norm
-    guess = [c - theta * (c - b) for b, c in zip(x1, x2)]
-    return guess if math.isfinite(theta) and all(map(math.isfinite, guess)) else None

@@ -233,18 +233,19 @@ def _layout(variables, positions):
     return [w for w, _ in wholes.values()], offsets, count
 
 
-def prepared(slave, name):
+def prepared(slave, name, hold_gil=False):
     """The FMI function `name` of the slave's library as a bare ctypes function, for the calls of every exchange
     step: its arguments are given as ready-made ctypes objects (no conversion per call) and its status is
     returned, not checked (the caller checks it: fmpy's per-call logging and check are left out). A function
-    object of its own: fmpy's, with its argument types, stays as it was."""
-    from ctypes import c_int
-    function = slave.dll[name]
+    object of its own: fmpy's, with its argument types, stays as it was. hold_gil: called without releasing
+    Python's lock, for a binary that would take it back at once (pythonfmu's: 0.7 us a call saved here)."""
+    from ctypes import PyDLL, c_int
+    function = (PyDLL(None, handle=slave.dll._handle) if hold_gil else slave.dll)[name]
     function.restype = c_int
     return function
 
 
-def _calls(slave, variables, fmi3, direction):
+def _calls(slave, variables, fmi3, direction, hold_gil=False):
     """For each call type: (positions, the arguments of its prepared FMI call, the function, the values array,
     converter of a Python number to the array's type or None, offset of each position's value in the array
     or None where they are the positions' order)."""
@@ -256,18 +257,32 @@ def _calls(slave, variables, fmi3, direction):
         wholes, offsets, count = _layout(variables, positions)
         vrs = (fmi2ValueReference * len(wholes))(*(w.valueReference for w in wholes))
         values = (ctype(kind, fmi3) * count)()
-        function = prepared(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}")
+        function = prepared(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}", hold_gil)
         convert = None if kind in ("Real", "Float64", "Float32") else bool if kind == "Boolean" and fmi3 else int
         args = (component, vrs, c_size_t(len(wholes)), values, *((c_size_t(count),) if fmi3 else ()))
         calls.append((positions, args, function, values, convert, None if offsets == list(range(count)) else offsets))
     return calls
 
 
-def reader(slave, variables, fmi3, failed):
+def real_call(slave, variables, fmi3, direction):
+    """(the FMI function, its instance, value references, values array) of one call getting or setting
+    `variables` if they are all Real (Float64) scalars, in their order; None otherwise. The stepping loop's C
+    exchanges (master.native) take only those."""
+    from ctypes import c_double
+    calls = _calls(slave, variables, fmi3, direction)
+    if len(calls) != 1 or calls[0][5] is not None:
+        return None
+    _, args, function, values, _, _ = calls[0]
+    if values._type_ is not c_double or not len(args[1]) == len(values) == len(variables):
+        return None
+    return function, args[0], args[1], values
+
+
+def reader(slave, variables, fmi3, failed, hold_gil=False):
     """A function of no arguments returning the current values of `variables` (model variables of numeric
     types, Elements of arrays) as a list in their order: one FMI call per type. failed(status) is called (and
     raises) when a call returns a status worse than warning."""
-    calls = _calls(slave, variables, fmi3, "Get")
+    calls = _calls(slave, variables, fmi3, "Get", hold_gil)
     if len(calls) == 1 and calls[0][5] is None:   # the common case: no reordering
         _, args, get, values, _, _ = calls[0]
 
@@ -290,12 +305,12 @@ def reader(slave, variables, fmi3, failed):
     return read
 
 
-def writer(slave, variables, fmi3, failed, held=None):
+def writer(slave, variables, fmi3, failed, hold_gil=False, held=None):
     """A function taking a sequence of numbers for `variables` (in their order) and setting them: one FMI
     call per type, Integers and Booleans converted to their C types; failed as for reader. An array's
     elements that are not among `variables` keep the values `held` gives ({value reference: list of the
     array's values})."""
-    calls = _calls(slave, variables, fmi3, "Set")
+    calls = _calls(slave, variables, fmi3, "Set", hold_gil)
     if len(calls) == 1 and calls[0][4] is None and calls[0][5] is None:   # all Real, in order
         _, args, put, values, _, _ = calls[0]
 

@@ -1,0 +1,210 @@
+"""The stepping loop's exchanges in C (native.c), for a run whose every exchanged variable is a Real (Float64)
+scalar read and set in one call per FMU, with no algebraic loop: the same FMI calls with the same values, in
+the same order, as stepping.py makes, but without Python between them. A run it does not take, or a machine
+without gcc, runs stepping.py's loop; HVSC_NATIVE=0 asks for that loop whatever the run.
+
+native.c is compiled with gcc once per version of its source, into the user's cache folder
+($XDG_CACHE_HOME/hydraulic-vsc, else ~/.cache/hydraulic-vsc, else a temporary folder).
+"""
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+from ctypes import POINTER, Structure, c_bool, c_double, c_int, c_long, c_size_t, c_void_p
+from pathlib import Path
+
+import numpy as np
+
+from .errors import Terminated
+
+SOURCE = Path(__file__).with_name("native.c")
+FLAGS = ["-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off"]
+SET, GET, STEP = 0, 1, 2   # native.c's kinds of operation
+DONE, STATUS, NOT_FINITE, RETURNED = 0, 1, 2, 3
+
+
+class _Op(Structure):
+    _fields_ = [("kind", c_int), ("fmi3", c_int), ("function", c_void_p), ("instance", c_void_p),
+                ("vrs", c_void_p), ("n", c_size_t), ("buffer", c_void_p), ("columns", c_void_p),
+                ("inputs", c_void_p), ("factor", c_void_p), ("offset", c_void_p), ("scaled", c_void_p),
+                ("flags", c_bool * 3), ("last", c_double)]
+
+
+class _Plan(Structure):
+    _fields_ = [("ops", POINTER(_Op)), ("exchange", c_long), ("steps", c_long), ("after", c_long),
+                ("values", POINTER(c_double)), ("width", c_long), ("signals", c_void_p), ("n_signals", c_long)]
+
+
+_LIBRARY = {}   # "lib": (the library calling with Python's lock released, holding it), or None; "why"
+
+
+def _cache():
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    for folder in (Path(base) / "hydraulic-vsc", Path(tempfile.gettempdir()) / f"hydraulic-vsc-{os.getuid()}"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if os.access(folder, os.W_OK):
+                return folder
+        except OSError:
+            continue
+    return None
+
+
+def library():
+    """(CDLL, PyDLL) of the compiled native.c, or None when it cannot be had (status() says why)."""
+    if "lib" in _LIBRARY:
+        return _LIBRARY["lib"]
+    _LIBRARY["lib"], _LIBRARY["why"] = None, ""
+    source = SOURCE.read_bytes()
+    digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
+    folder = _cache()
+    if shutil.which("gcc") is None or folder is None:
+        _LIBRARY["why"] = "no gcc" if folder else "no writable cache folder"
+        return None
+    path = folder / f"native-{digest}-{platform.machine()}.so"
+    if not path.is_file():
+        part = path.with_name(f"{path.name}.{os.getpid()}.part")   # workers compiling at once each write their own
+        done = subprocess.run(["gcc", *FLAGS, "-o", str(part), str(SOURCE)], capture_output=True, text=True)
+        if done.returncode != 0:
+            part.unlink(missing_ok=True)
+            _LIBRARY["why"] = f"gcc failed: {(done.stderr.strip().splitlines() or ['?'])[0]}"
+            return None
+        os.replace(part, path)
+    pair = []
+    for kind in (ctypes.CDLL, ctypes.PyDLL):
+        lib = kind(str(path))
+        lib.hvsc_exchanges.argtypes = [POINTER(_Plan), c_long, c_long, c_long, c_double, c_double, c_void_p,
+                                       POINTER(c_long)]
+        lib.hvsc_repeat.argtypes = [POINTER(_Plan), c_long, c_long, c_double, c_double]
+        lib.hvsc_exchanges.restype = lib.hvsc_repeat.restype = c_int
+        pair.append(lib)
+    _LIBRARY["lib"] = tuple(pair)
+    return _LIBRARY["lib"]
+
+
+def status():
+    """'compiled' or why the exchanges run in Python."""
+    if os.environ.get("HVSC_NATIVE", "1") == "0":
+        return "off (HVSC_NATIVE=0)"
+    return "compiled" if library() else _LIBRARY["why"]
+
+
+def _array(kind, items):
+    return (kind * max(len(items), 1))(*items)
+
+
+class Exchanges:
+    """The C plan of one run's exchanges (the run: a stepping._Exchanges), made once before the first."""
+
+    def __init__(self, run, ports, visits, reading, library):
+        self.run, self.keep = run, []
+        system, index = run.system, run.index
+        self.signals = []   # the functions of t, each filling its slot after the columns
+        ops, self.handlers = [], []
+        for p in visits:
+            if p.write:
+                ops.append(self._set(p, system, index))
+            if p.feeds:
+                ops.append(self._get(p, 0))
+        exchange = len(ops)
+        for p in ports:
+            function, instance = p.fmu.step_call()
+            ops.append(_Op(kind=STEP, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance))
+            self.handlers.append(("step", p))
+        for p in reading:
+            ops.append(self._get(p, 1))
+        self.ops = (_Op * len(ops))(*ops)
+        width = len(run.values)
+        self.values = (c_double * (width + len(self.signals)))()
+        self.plan = _Plan(ops=self.ops, exchange=exchange, steps=len(ports), after=len(ops) - exchange - len(ports),
+                          values=self.values, width=width, n_signals=len(self.signals))
+        self.where = (c_long * 3)()
+        self.call = library[1] if all(p.fmu.python for p in ports) else library[0]
+
+    def _set(self, p, system, index):
+        columns, factor, offset, scaled = [], [], [], []
+        for i in p.inputs:
+            dest = self.run.columns[i]
+            if dest in system.signals:
+                columns.append(len(self.run.values) + len(self.signals))
+                self.signals.append(system.signals[dest])
+            else:
+                columns.append(index[system.source_of[dest]])
+            f, o = system.scaling.get(dest, (1.0, 0.0))
+            factor.append(f)
+            offset.append(o)
+            scaled.append(dest in system.scaling and dest not in system.signals)
+        function, instance, vrs, buffer = p.fmu.real_call(_names(self.run, p.inputs), "Set")
+        arrays = [_array(c_long, columns), _array(c_long, p.inputs), _array(c_double, factor),
+                  _array(c_double, offset), _array(c_bool, scaled), vrs, buffer]
+        self.keep.append(arrays)
+        self.handlers.append(("set", p))
+        return _Op(kind=SET, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance,
+                   vrs=ctypes.cast(vrs, c_void_p), n=len(p.inputs), buffer=ctypes.cast(buffer, c_void_p),
+                   columns=ctypes.cast(arrays[0], c_void_p), inputs=ctypes.cast(arrays[1], c_void_p),
+                   factor=ctypes.cast(arrays[2], c_void_p), offset=ctypes.cast(arrays[3], c_void_p),
+                   scaled=ctypes.cast(arrays[4], c_void_p))
+
+    def _get(self, p, after):
+        function, instance, vrs, _ = p.fmu.real_call(_names(self.run, range(p.outputs.start, p.outputs.stop)), "Get")
+        first = _array(c_long, [p.outputs.start])
+        self.keep.append((first, vrs))
+        self.handlers.append(("read" if after else "get", p))   # a read after the steps is at t + h
+        return _Op(kind=GET, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance,
+                   vrs=ctypes.cast(vrs, c_void_p), n=p.outputs.stop - p.outputs.start,
+                   columns=ctypes.cast(first, c_void_p))
+
+    def run_to(self, k0, k1):
+        """Exchange points k0 .. k1 - 1 (rows recorded, as stepping.py's loop records them); None, or (k, the
+        Terminated of an FMU that asked to end the simulation in the step from exchange point k). CosimError
+        as stepping.py raises it."""
+        run = self.run
+        t0, h, width = run.t0, run.h, len(run.values)
+        self.values[:width] = run.values
+        table = None
+        if self.signals:
+            table = np.array([[s(t0 + k * h) for s in self.signals] for k in range(k0, k1)], dtype=np.float64)
+            self.plan.signals = table.ctypes.data
+        got = self.call.hvsc_exchanges(self.plan, k0, k1, run.n, t0, h, run.rows.ctypes.data, self.where)
+        run.values[:] = self.values[:width]
+        if got == DONE:
+            run.recorded = min(k1, run.n + 1)
+            return None
+        k, i, status = self.where
+        kind, p = self.handlers[i]
+        run.recorded = k if i < self.plan.exchange else k + 1
+        t = t0 + k * h
+        if got == NOT_FINITE:
+            run.not_finite(p.outputs, t + h if kind == "read" else t)
+        if kind == "step":
+            op = self.ops[i]
+            try:
+                p.fmu.stepped(status, t, h, op.flags[1], op.flags[2], op.last)
+            except Terminated as stop:
+                return k, stop
+        p.fmu.failure("set" if kind == "set" else "get")(status)   # raises
+
+
+def _names(run, columns):
+    """The FMU's own names of the run's columns (instance.variable) `columns`."""
+    return [run.columns[i].split(".", 1)[1] for i in columns]
+
+
+def exchanges(run, ports, visits, reading):
+    """The run's Exchanges in C (its visits: ports, no algebraic loop), or None where stepping.py's loop runs
+    it: HVSC_NATIVE=0, no compiled library, an FMU in a worker process (--isolate), or a variable exchanged
+    that is not a Real (Float64) scalar."""
+    if os.environ.get("HVSC_NATIVE", "1") == "0":
+        return None
+    for p in ports:
+        if not p.fmu.in_process:
+            return None
+        if p.write and p.fmu.real_call(_names(run, p.inputs), "Set") is None:
+            return None
+        if p.read and p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get") is None:
+            return None
+    lib = library()
+    return Exchanges(run, ports, visits, reading, lib) if lib else None

@@ -16,7 +16,7 @@ from .plant import HydraulicActuator, PlantParameters, force, rhs_of
 
 from . import api, build as builder, endurance, studies, yardstick
 from .analysis import accuracy
-from .master import FMU, CoSimulation
+from .master import FMU, CoSimulation, native
 
 SPAN = 10.0   # the paper's step test
 
@@ -55,7 +55,9 @@ def loop_per_step(build_dir, isolate=False):
 
 
 def fmi_call_costs(build_dir, n=5000):
-    """us per setReal, getReal and doStep of pythonfmu's trivial SignalSource, through the master's accessors."""
+    """({call: us} of setReal, getReal and doStep of pythonfmu's trivial SignalSource made as the stepping loop
+    makes them (from C, master.native, where it runs there), the same through the master's Python accessors,
+    where the first were made)."""
     fmu = FMU(builder.fmu_path("SignalSource", build_dir), "probe")
     fmu.instantiate(0.0, 1e9)
     try:
@@ -70,7 +72,9 @@ def fmi_call_costs(build_dir, n=5000):
             for _ in range(n):
                 f()
             costs[name] = (time.perf_counter() - t) / n * 1e6
-        return costs
+        if native.status() != "compiled":
+            return costs, costs, f"from Python ({native.status()})"
+        return native.call_costs(fmu, "y", "value", 4 * n), costs, "from C, as the loop makes them"
     finally:
         fmu.free()
 
@@ -228,7 +232,7 @@ def measure(build_dir, runs, stage=lambda what: None):
         m.commands = res["plant.u"][:-1]
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
         stage("FMI calls")
-        m.calls = fmi_call_costs(build_dir)
+        m.calls, m.python_calls, m.exchanges = fmi_call_costs(build_dir)
         stage("the modules")
         costs = [module_costs(res) for _ in range(3)]   # the best of three, as the loop's
         m.plant_us, m.law_us, m.eq22_us = (min(c[i] for c in costs) for i in range(3))
@@ -275,8 +279,10 @@ def _budget_lines(m):
     return ["where an exchange step's time goes (gauss-seidel, two FMUs):",
             f"  control law (module: command, observed values, advance; eq (22) alone {m.eq22_us:.1f})  "
             f"{m.law_us:7.1f} us",
-            f"  FMI calls through fmpy and pythonfmu (7 a step: setReal {calls['setReal']:.1f}, "
-            f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us", *plant, ""]
+            f"  FMI calls into pythonfmu, {m.exchanges} (7 a step: setReal {calls['setReal']:.1f}, "
+            f"getReal {calls['getReal']:.1f}, doStep {calls['doStep']:.1f} us each)  {fmi:7.1f} us",
+            f"  (the same calls through the master's Python accessors: setReal {m.python_calls['setReal']:.1f}, "
+            f"getReal {m.python_calls['getReal']:.1f}, doStep {m.python_calls['doStep']:.1f} us)", *plant, ""]
 
 
 def _plant_lines(m):

@@ -3,6 +3,7 @@ an exchange step against the floor of its FMI calls, the plant's kernel and the 
 the paper's 10 s test, each side by side with the path a sweep took before (every run's signals as CSV, fresh
 instances every run). Prints nothing itself, asserts nothing.
 """
+import contextlib
 import os
 import subprocess
 import sys
@@ -14,37 +15,60 @@ from pathlib import Path
 from . import build as builder, endurance, store
 
 STUDY = "robustness-rig"   # the Monte Carlo study on the rig: 10 s runs of the paper's test, two structures
-TODAY = dict(reuse="none", keep=("all", "csv"))   # the path before: every signal as CSV, fresh instances
-NOW = dict(reuse="project", keep=("row",))         # the default now: the row only, instances reset
+# the path before: every signal as CSV, fresh instances, the exchanges in Python
+TODAY = dict(reuse="none", keep=("all", "csv"), native="0")
+NOW = dict(reuse="project", keep=("row",), native="1")   # the default now: the row only, instances reset, C
+WARM = 6   # runs a sweep makes before its rate is taken: the workers' start and first runs
 
 
 def _sweep(out_dir, build_dir, sample, path, workers, stop_time=None, progress=None):
-    """(runs, table) of STUDY --sample `sample` on a path; the rows are left in the table, as the CLI does."""
+    """(the times [s, perf_counter] at which the runs of STUDY --sample `sample` ended on a path, table); the
+    rows are left in the table, as the CLI does. The path's exchanges (C or Python) hold in the workers too."""
     from . import sweep
     vary = {"stop_time": [stop_time]} if stop_time is not None else None
-    counted = []
-    _, table = sweep.run(STUDY, vary=vary, sample=sample, workers=workers, out_dir=out_dir, build_dir=build_dir,
-                         reuse=path["reuse"], keep=store.Keep(*path["keep"]), keep_rows=False,
-                         progress=lambda done, total, row: (counted.append(1), progress and progress(done, total, row)))
-    return len(counted), table
+    ended = []
+    with _exchanges(path):
+        _, table = sweep.run(STUDY, vary=vary, sample=sample, workers=workers, out_dir=out_dir, build_dir=build_dir,
+                             reuse=path["reuse"], keep=store.Keep(*path["keep"]), keep_rows=False,
+                             progress=lambda done, total, row: (ended.append(time.perf_counter()),
+                                                                progress and progress(done, total, row)))
+    return ended, table
+
+
+@contextlib.contextmanager
+def _exchanges(path):
+    """The path's exchanges, C or Python (HVSC_NATIVE, master.native), while in the block: read at every run,
+    by this process and by the workers it starts."""
+    before = os.environ.get("HVSC_NATIVE")
+    os.environ["HVSC_NATIVE"] = path["native"]
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["HVSC_NATIVE"]
+        else:
+            os.environ["HVSC_NATIVE"] = before
 
 
 def disk_bytes(folder):
     return sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file())
 
 
-def throughput(build_dir, out, sample=20, workers=None, repeat=2):
-    """{path: (runs per second, bytes per run)} of `STUDY --sample sample` (2 sample points per draw) on
-    `workers` processes (default: all cores), today's path and the new one in turns, the best of `repeat`."""
+def throughput(build_dir, out, sample=30, workers=None, repeat=2):
+    """{path: (runs per second, bytes per run, start [s])} of `STUDY --sample sample` (2 sample points per
+    draw) on `workers` processes (default: all cores), today's path and the new one in turns, the best of
+    `repeat`: the rate is the steady one, from the end of run WARM to the end of the last; start is the time
+    to the end of run WARM less what those runs take at that rate (the workers' start, the FMUs' loading)."""
     workers = workers or os.cpu_count() or 1
-    best = {"today": (0.0, 0.0), "now": (0.0, 0.0)}
+    best = {"today": (0.0, 0.0, 0.0), "now": (0.0, 0.0, 0.0)}
     for k in range(repeat):
         for name, path in (("today", TODAY), ("now", NOW)):
             folder = Path(out) / f"{name}{k}"
             t = time.perf_counter()
-            runs, _ = _sweep(folder, build_dir, sample, path, workers)
-            rate = runs / (time.perf_counter() - t)
-            best[name] = (max(best[name][0], rate), disk_bytes(folder) / runs)
+            ended, _ = _sweep(folder, build_dir, sample, path, workers)
+            rate = (len(ended) - WARM) / (ended[-1] - ended[WARM - 1])
+            if rate > best[name][0]:
+                best[name] = (rate, disk_bytes(folder) / len(ended), ended[WARM - 1] - t - WARM / rate)
     return best
 
 
@@ -81,13 +105,14 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     Path(out_dir, "runs").mkdir(parents=True, exist_ok=True)
     writer = ResultWriter(out_dir, list(points[0]), keep=keep)
     times, before = [], None
-    for i in range(warm + count):
-        if i == warm:
-            before = endurance._state()
-        t = time.process_time()
-        writer.add(*run_point((i, sc, dict(sc.parameters), points[i], fmus, 1.0, dict(isolate=False, timeout=None),
-                               instances, keep)))
-        times.append(time.process_time() - t)
+    with _exchanges(path):
+        for i in range(warm + count):
+            if i == warm:
+                before = endurance._state()
+            t = time.process_time()
+            writer.add(*run_point((i, sc, dict(sc.parameters), points[i], fmus, 1.0,
+                                   dict(isolate=False, timeout=None), instances, keep)))
+            times.append(time.process_time() - t)
     after = endurance._state()
     writer.close()
     return endurance._stats(times[warm:], before, after)
@@ -135,16 +160,17 @@ def measure(build_dir, m, runs):
 def lines(m, cpu):
     today, now = m.rates["today"], m.rates["now"]
     f, fixed = m.formats, m.fixed
-    study_min = 1e4 / now[0] / 60
     growth = fixed["now"]["growth_mb"]
 
     def verdict(ok):
         return "met" if ok else "NOT MET"
+    study_min = (now[2] + 1e4 / now[0]) / 60   # the start, then 10^4 runs at the steady rate
     return ["", f"large studies ({STUDY}: 10 s runs of the paper's test; {cpu}; today = every run's signals "
             "as CSV and fresh instances, now = the default: the table row only, instances reset):",
-            f"  runs per second on {os.cpu_count()} cores: today {today[0]:.1f}, now {now[0]:.1f} "
-            f"(target >= 12: {verdict(now[0] >= 12)})",
-            f"  a 10^4-run study at that rate: {study_min:.1f} min (target < 15 min: {verdict(study_min < 15)})",
+            f"  runs per second on {os.cpu_count()} cores, once the workers run: today {today[0]:.1f}, now "
+            f"{now[0]:.1f} (target >= 12: {verdict(now[0] >= 12)}); the workers' start {now[2]:.1f} s",
+            f"  a 10^4-run study at that rate, with the start: {study_min:.1f} min (target < 15 min: "
+            f"{verdict(study_min < 15)})",
             f"  bytes per run: today {today[1] / 1e3:.1f} kB, now {now[1] / 1e3:.2f} kB, {now[1] / today[1]:.4f} "
             f"of today (target <= 0.1: {verdict(now[1] <= 0.1 * today[1])})",
             f"  every signal kept: CSV {f['csv'] / 1e3:.0f} kB, Parquet float64 {f['float64'] / 1e3:.0f} kB "

@@ -188,6 +188,37 @@ class Exchanges:
         p.fmu.failure("set" if kind == "set" else "get")(status)   # raises
 
 
+def call_costs(fmu, output, parameter, n=20000):
+    """{call: us} of getReal of `output`, setReal of `parameter` and doStep, each made n times from C on the
+    instantiated, initialized `fmu`: what an FMI call costs the C loop (bench's floor). None without the
+    library."""
+    import time
+    lib = library()
+    if lib is None:
+        return None
+    values = (c_double * 1)()
+    get_f, instance, get_vrs, _ = fmu.real_call([output], "Get")
+    set_f, _, set_vrs, buffer = fmu.real_call([parameter], "Set")
+    step_f, _ = fmu.step_call()
+    column = _array(c_long, [0])
+    ops = (_Op * 3)(_Op(kind=GET, fmi3=fmu.fmi3, function=ctypes.cast(get_f, c_void_p), instance=instance,
+                        vrs=ctypes.cast(get_vrs, c_void_p), n=1, columns=ctypes.cast(column, c_void_p)),
+                    _Op(kind=SET, fmi3=fmu.fmi3, function=ctypes.cast(set_f, c_void_p), instance=instance,
+                        vrs=ctypes.cast(set_vrs, c_void_p), n=1, buffer=ctypes.cast(buffer, c_void_p),
+                        columns=ctypes.cast(column, c_void_p), inputs=ctypes.cast(column, c_void_p)),
+                    _Op(kind=STEP, fmi3=fmu.fmi3, function=ctypes.cast(step_f, c_void_p), instance=instance))
+    plan = _Plan(ops=ops, exchange=3, values=values, width=1)
+    call = lib[1] if fmu.python else lib[0]
+    costs = {}
+    for i, name in enumerate(("getReal", "setReal", "doStep")):
+        t = time.process_time()
+        status = call.hvsc_repeat(plan, i, n, 0.0, 1e-9)
+        costs[name] = (time.process_time() - t) / n * 1e6
+        if status:
+            raise RuntimeError(f"{fmu.instance}: {name} returned status {status}")
+    return costs
+
+
 def _names(run, columns):
     """The FMU's own names of the run's columns (instance.variable) `columns`."""
     return [run.columns[i].split(".", 1)[1] for i in columns]

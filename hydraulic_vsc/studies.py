@@ -1,7 +1,7 @@
 """What a large study costs, for `hydraulic-vsc bench`: bytes per run, a sweep run's fixed cost and memory,
 an exchange step against the floor of its FMI calls, the plant's kernel and the law, and runs per second of
 the paper's 10 s test, each side by side with the path a sweep took before (every run's signals as CSV, fresh
-instances every run). Prints nothing itself, asserts nothing.
+instances every run, the exchanges in Python). Prints nothing itself, asserts nothing.
 """
 import contextlib
 import os
@@ -165,8 +165,9 @@ def lines(m, cpu):
     def verdict(ok):
         return "met" if ok else "NOT MET"
     study_min = (now[2] + 1e4 / now[0]) / 60   # the start, then 10^4 runs at the steady rate
-    return ["", f"large studies ({STUDY}: 10 s runs of the paper's test; {cpu}; today = every run's signals "
-            "as CSV and fresh instances, now = the default: the table row only, instances reset):",
+    return ["", f"large studies ({STUDY}: 10 s runs of the paper's test; {cpu}; today = the path before: "
+            "every run's signals as CSV, fresh instances, the exchanges in Python; now = the default: the table row "
+            "only, instances reset, the exchanges in C):",
             f"  runs per second on {os.cpu_count()} cores, once the workers run: today {today[0]:.1f}, now "
             f"{now[0]:.1f} (target >= 12: {verdict(now[0] >= 12)}); the workers' start {now[2]:.1f} s",
             f"  a 10^4-run study at that rate, with the start: {study_min:.1f} min (target < 15 min: "

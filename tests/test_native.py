@@ -141,3 +141,28 @@ def test_without_gcc_the_loop_runs_in_python(monkeypatch, fmu_dir):
     assert native.status() == "no gcc"
     res = api.run(stop_time=0.3, build_dir=fmu_dir)
     assert res.complete and not res.native
+
+
+def test_a_kept_plan_gives_each_run_of_a_reused_system_its_own_numbers(monkeypatch, fmu_dir):
+    """A sweep's worker keeps its system and resets its instances: the C plan made for the first run serves
+    the next ones (other parameters, the other coupling), each equal to the Python loop's run."""
+    sc = api.load_scenario("design-jacobi")
+    fmus = api.resolve_fmus(sc, None, fmu_dir)
+    system = api.system_of(sc, fmus)
+    system.keep_instances(list(fmus))
+    try:
+        def run(coupling):
+            for fmu in system.fmus.values():
+                fmu.log.clear()   # as the worker does: each run's results carry its own log
+            return system.run(sc.step, 1.0, coupling=coupling)
+        runs = []
+        for K_sigma, coupling in ((2000.0, "jacobi"), (900.0, "jacobi"), (900.0, "gauss-seidel"), (2000.0, "jacobi")):
+            system.parameters = system.checked({**sc.parameters, "controller.K_sigma": K_sigma})
+            fast, slow = both(monkeypatch, lambda: run(coupling))
+            assert fast.native
+            assert_same(fast, slow)
+            runs.append(fast)
+        assert not np.array_equal(runs[0]["plant.F"], runs[1]["plant.F"])
+        assert_same(runs[0], runs[3])
+    finally:
+        system.close()

@@ -264,9 +264,14 @@ class FMU:
         "Get") or sets ("Set") the variables `names`, all Real (Float64) scalars, as typed.real_call."""
         return typed.real_call(self._slave, [self.variables[x] for x in names], self.fmi3, direction)
 
+    @property
+    def component(self):
+        """The instance's address (fmi2Component, fmi3Instance), for master.native."""
+        return self._slave.component
+
     def step_call(self):
         """(the FMU's doStep function, its instance), for master.native."""
-        return typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep"), self._slave.component
+        return typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep"), self.component
 
     def stepper(self):
         """A function (t, h) doing one doStep from t over h, through a prepared call (typed.prepared)."""

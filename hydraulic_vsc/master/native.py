@@ -13,6 +13,7 @@ import platform
 import shutil
 import subprocess
 import tempfile
+import weakref
 from ctypes import POINTER, Structure, c_bool, c_double, c_int, c_long, c_size_t, c_void_p
 from pathlib import Path
 
@@ -38,6 +39,7 @@ class _Plan(Structure):
                 ("values", POINTER(c_double)), ("width", c_long), ("signals", c_void_p), ("n_signals", c_long)]
 
 
+_PLANS = weakref.WeakKeyDictionary()   # CoSimulation -> (the shape of its last run, that run's Exchanges)
 _LIBRARY = {}   # "lib": (the library calling with Python's lock released, holding it), or None; "why"
 
 
@@ -97,25 +99,26 @@ def _array(kind, items):
 
 
 class Exchanges:
-    """The C plan of one run's exchanges (the run: a stepping._Exchanges), made once before the first."""
+    """The C plan of a run's exchanges (the run: a stepping._Exchanges), made before the first; kept for the
+    system's next runs while its instances and the plan's shape stay the same (a sweep's worker resets them)."""
 
     def __init__(self, run, ports, visits, reading, library):
-        self.run, self.keep = run, []
+        self.keep = []
         system, index = run.system, run.index
         self.signals = []   # the functions of t, each filling its slot after the columns
         ops, self.handlers = [], []
         for p in visits:
             if p.write:
-                ops.append(self._set(p, system, index))
+                ops.append(self._set(run, p, system, index))
             if p.feeds:
-                ops.append(self._get(p, 0))
+                ops.append(self._get(run, p, False))
         exchange = len(ops)
         for p in ports:
             function, instance = p.fmu.step_call()
             ops.append(_Op(kind=STEP, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance))
             self.handlers.append(("step", p))
         for p in reading:
-            ops.append(self._get(p, 1))
+            ops.append(self._get(run, p, True))
         self.ops = (_Op * len(ops))(*ops)
         width = len(run.values)
         self.values = (c_double * (width + len(self.signals)))()
@@ -124,12 +127,12 @@ class Exchanges:
         self.where = (c_long * 3)()
         self.call = library[1] if all(p.fmu.python for p in ports) else library[0]
 
-    def _set(self, p, system, index):
+    def _set(self, run, p, system, index):
         columns, factor, offset, scaled = [], [], [], []
         for i in p.inputs:
-            dest = self.run.columns[i]
+            dest = run.columns[i]
             if dest in system.signals:
-                columns.append(len(self.run.values) + len(self.signals))
+                columns.append(len(run.values) + len(self.signals))
                 self.signals.append(system.signals[dest])
             else:
                 columns.append(index[system.source_of[dest]])
@@ -137,7 +140,7 @@ class Exchanges:
             factor.append(f)
             offset.append(o)
             scaled.append(dest in system.scaling and dest not in system.signals)
-        function, instance, vrs, buffer = p.fmu.real_call(_names(self.run, p.inputs), "Set")
+        function, instance, vrs, buffer = p.fmu.real_call(_names(run, p.inputs), "Set")
         arrays = [_array(c_long, columns), _array(c_long, p.inputs), _array(c_double, factor),
                   _array(c_double, offset), _array(c_bool, scaled), vrs, buffer]
         self.keep.append(arrays)
@@ -148,8 +151,8 @@ class Exchanges:
                    factor=ctypes.cast(arrays[2], c_void_p), offset=ctypes.cast(arrays[3], c_void_p),
                    scaled=ctypes.cast(arrays[4], c_void_p))
 
-    def _get(self, p, after):
-        function, instance, vrs, _ = p.fmu.real_call(_names(self.run, range(p.outputs.start, p.outputs.stop)), "Get")
+    def _get(self, run, p, after):
+        function, instance, vrs, _ = p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get")
         first = _array(c_long, [p.outputs.start])
         self.keep.append((first, vrs))
         self.handlers.append(("read" if after else "get", p))   # a read after the steps is at t + h
@@ -157,11 +160,10 @@ class Exchanges:
                    vrs=ctypes.cast(vrs, c_void_p), n=p.outputs.stop - p.outputs.start,
                    columns=ctypes.cast(first, c_void_p))
 
-    def run_to(self, k0, k1):
-        """Exchange points k0 .. k1 - 1 (rows recorded, as stepping.py's loop records them); None, or (k, the
-        Terminated of an FMU that asked to end the simulation in the step from exchange point k). CosimError
-        as stepping.py raises it."""
-        run = self.run
+    def run_to(self, run, k0, k1):
+        """The run's exchange points k0 .. k1 - 1 (rows recorded, as stepping.py's loop records them); None, or
+        (k, the Terminated of an FMU that asked to end the simulation in the step from exchange point k).
+        CosimError as stepping.py raises it."""
         t0, h, width = run.t0, run.h, len(run.values)
         self.values[:width] = run.values
         table = None
@@ -228,14 +230,23 @@ def exchanges(run, ports, visits, reading):
     """The run's Exchanges in C (its visits: ports, no algebraic loop), or None where stepping.py's loop runs
     it: HVSC_NATIVE=0, no compiled library, an FMU in a worker process (--isolate), or a variable exchanged
     that is not a Real (Float64) scalar."""
-    if os.environ.get("HVSC_NATIVE", "1") == "0":
+    if os.environ.get("HVSC_NATIVE", "1") == "0" or not all(p.fmu.in_process for p in ports):
         return None
+    # what the plan is made of besides the system's connections: its instances (a fresh one is elsewhere), the
+    # order of the visits and reads (the coupling's)
+    position = {id(p): i for i, p in enumerate(ports)}
+    shape = (tuple((id(p.fmu), p.fmu.component, p.feeds) for p in ports), tuple(position[id(v)] for v in visits),
+             tuple(position[id(p)] for p in reading))
+    kept = _PLANS.get(run.system)
+    if kept is not None and kept[0] == shape:
+        return kept[1]
     for p in ports:
-        if not p.fmu.in_process:
-            return None
         if p.write and p.fmu.real_call(_names(run, p.inputs), "Set") is None:
             return None
         if p.read and p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get") is None:
             return None
     lib = library()
-    return Exchanges(run, ports, visits, reading, lib) if lib else None
+    if lib is None:
+        return None
+    _PLANS[run.system] = shape, Exchanges(run, ports, visits, reading, lib)
+    return _PLANS[run.system][1]

@@ -233,7 +233,7 @@ class _Exchanges:
             if fast is None:
                 stop = one(k, t)
             else:   # up to the next event, a sink's flush or the end
-                stop = fast.run_to(k, min(k + FLUSH_EVERY, n + 1, _due(events, t0, h, k + 1)))
+                stop = fast.run_to(self, k, min(k + FLUSH_EVERY, n + 1, _due(events, t0, h, k + 1)))
             if self.recorded - self.sent >= FLUSH_EVERY or self.recorded == n + 1:
                 self.flush()
             if stop is not None:

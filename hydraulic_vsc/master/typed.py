@@ -233,6 +233,9 @@ def _layout(variables, positions):
     return [w for w, _ in wholes.values()], offsets, count
 
 
+_HELD = {}   # a library's handle -> the library called holding Python's lock (a PyDLL is costly to make)
+
+
 def prepared(slave, name, hold_gil=False):
     """The FMI function `name` of the slave's library as a bare ctypes function, for the calls of every exchange
     step: its arguments are given as ready-made ctypes objects (no conversion per call) and its status is
@@ -240,7 +243,9 @@ def prepared(slave, name, hold_gil=False):
     object of its own: fmpy's, with its argument types, stays as it was. hold_gil: called without releasing
     Python's lock, for a binary that would take it back at once (pythonfmu's: 0.7 us a call saved here)."""
     from ctypes import PyDLL, c_int
-    function = (PyDLL(None, handle=slave.dll._handle) if hold_gil else slave.dll)[name]
+    if hold_gil and slave.dll._handle not in _HELD:
+        _HELD[slave.dll._handle] = PyDLL(None, handle=slave.dll._handle)
+    function = (_HELD[slave.dll._handle] if hold_gil else slave.dll)[name]
     function.restype = c_int
     return function
 

@@ -229,7 +229,7 @@ def measure(build_dir, runs, stage=lambda what: None):
         c_plant = yardstick.build("HydraulicPlantC", tmp)
         stage("the stepping loop")
         m.loop, m.n, res = loop_per_step(build_dir)
-        m.commands = res["plant.u"][:-1]
+        m.commands, m.native = res["plant.u"][:-1], res.native
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
         stage("FMI calls")
         m.calls, m.python_calls, m.exchanges = fmi_call_costs(build_dir)
@@ -260,7 +260,8 @@ def _speed_lines(m):
             f"{m.top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
             f"{', '.join(m.unwanted) or 'none'}",
             f"stepping loop alone: {m.loop:.3f} s = {SPAN / m.loop:.1f}x real time (target 70x), "
-            f"{m.per_step:.0f} us per exchange step",
+            f"{m.per_step:.0f} us per exchange step, the exchanges in {'C' if m.native else 'Python'} "
+            f"(master.native: {native.status()})",
             f"stepping loop with --isolate (each FMU in a worker process): {m.isolated:.3f} s, "
             f"{(m.isolated - m.loop) / m.n * 1e6:.0f} us more per exchange step", ""]
 

@@ -166,3 +166,14 @@ def test_a_kept_plan_gives_each_run_of_a_reused_system_its_own_numbers(monkeypat
         assert_same(runs[0], runs[3])
     finally:
         system.close()
+
+
+def test_a_damaged_library_in_the_cache_is_made_again(monkeypatch, tmp_path, fmu_dir):
+    """A file cut short (a full disk, a killed compile that was not this code's) is compiled again."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(native, "_LIBRARY", {})
+    made = native.compiled_path(tmp_path / "hydraulic-vsc")
+    made.parent.mkdir()
+    made.write_bytes(b"cut short")
+    assert native.status() == "compiled" and made.stat().st_size > 1000
+    assert api.run(stop_time=0.3, build_dir=fmu_dir).native

@@ -57,23 +57,36 @@ def _cache():
 
 def library():
     """(CDLL, PyDLL) of the compiled native.c, or None when it cannot be had (status() says why)."""
-    if "lib" in _LIBRARY:
-        return _LIBRARY["lib"]
-    _LIBRARY["lib"], _LIBRARY["why"] = None, ""
-    source = SOURCE.read_bytes()
-    digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
-    folder = _cache()
-    if shutil.which("gcc") is None or folder is None:
-        _LIBRARY["why"] = "no gcc" if folder else "no writable cache folder"
-        return None
-    path = folder / f"native-{digest}-{platform.machine()}.so"
+    if "lib" not in _LIBRARY:
+        folder = _cache()
+        if shutil.which("gcc") is None or folder is None:
+            _LIBRARY.update(lib=None, why="no gcc" if folder else "no writable cache folder")
+        else:
+            path = compiled_path(folder)
+            try:
+                _LIBRARY.update(lib=_load(path), why="")
+            except OSError:   # a file left unreadable or cut short (a full disk): made again
+                path.unlink(missing_ok=True)
+                try:
+                    _LIBRARY.update(lib=_load(path), why="")
+                except OSError as e:
+                    _LIBRARY.update(lib=None, why=str(e).splitlines()[0])
+    return _LIBRARY["lib"]
+
+
+def compiled_path(folder):
+    """Where in `folder` the library of this version of native.c (and of FLAGS) is kept."""
+    digest = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    return folder / f"native-{digest}-{platform.machine()}.so"
+
+
+def _load(path):
     if not path.is_file():
         part = path.with_name(f"{path.name}.{os.getpid()}.part")   # workers compiling at once each write their own
         done = subprocess.run(["gcc", *FLAGS, "-o", str(part), str(SOURCE)], capture_output=True, text=True)
         if done.returncode != 0:
             part.unlink(missing_ok=True)
-            _LIBRARY["why"] = f"gcc failed: {(done.stderr.strip().splitlines() or ['?'])[0]}"
-            return None
+            raise OSError(f"gcc failed: {(done.stderr.strip().splitlines() or ['?'])[0]}")
         os.replace(part, path)
     pair = []
     for kind in (ctypes.CDLL, ctypes.PyDLL):
@@ -83,8 +96,7 @@ def library():
         lib.hvsc_repeat.argtypes = [POINTER(_Plan), c_long, c_long, c_double, c_double]
         lib.hvsc_exchanges.restype = lib.hvsc_repeat.restype = c_int
         pair.append(lib)
-    _LIBRARY["lib"] = tuple(pair)
-    return _LIBRARY["lib"]
+    return tuple(pair)
 
 
 def status():

@@ -99,12 +99,13 @@ def stop_fmus(tmp_path_factory):
     xml = (HERE / "fmus_c" / "Stop.xml").read_text()
     count = next(line for line in xml.splitlines() if 'name="count"' in line)
     (out / "Stop.xml").write_text(xml.replace(count + "\n", "").replace('<Unknown index="4" dependencies=""/>', ""))
-    script = (HERE / "fmus" / "Stop3.py").read_text()
+    # named apart: fmpy, in this process too, would take the other Stop3's module from sys.modules
+    script = (HERE / "fmus" / "Stop3.py").read_text().replace("Stop3", "StopReal3")
     count = next(line for line in script.splitlines() if '"count"' in line)
-    (out / "Stop3.py").write_text(script.replace(count + "\n", ""))
-    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(out / "Stop3.py"), "-d", str(out)],
+    (out / "StopReal3.py").write_text(script.replace(count + "\n", ""))
+    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(out / "StopReal3.py"), "-d", str(out)],
                    check=True, capture_output=True, cwd=out)
-    return {"Stop": yardstick.build("Stop", out, out), "Stop3": out / "Stop3.fmu"}
+    return {"Stop": yardstick.build("Stop", out, out), "Stop3": out / "StopReal3.fmu"}
 
 
 @pytest.mark.parametrize("name,stop_at", [("Stop", 0.7), ("Stop", 0.75), ("Stop3", 0.7)])

@@ -112,6 +112,7 @@ class CoSimulation:
         inputs: {instance: CSV table of its inputs and tunable parameters} (master.inputs), relative to
         `folder` like the signals' tables."""
         names = names or {}
+        self._order = None   # (the FMUs' stated feedthrough, gauss-seidel's stages for it), made at a run
         for label, table in (("name map", names), ("feedthrough", feedthrough or {}), ("inputs", inputs or {})):
             unknown = set(table) - set(fmus)
             if unknown:
@@ -297,7 +298,11 @@ class CoSimulation:
         jacobi's FMUs as listed."""
         if coupling != "gauss-seidel":
             return [Stage((name,), ()) for name in self.fmus]
-        return stages(self.fmus, {name: fmu.feedthrough() for name, fmu in self.fmus.items()}, self.connections)
+        stated = tuple(fmu.declared_feedthrough for fmu in self.fmus.values())   # what the order depends on
+        if self._order is None or self._order[0] != stated:
+            self._order = stated, stages(self.fmus, {name: fmu.feedthrough() for name, fmu in self.fmus.items()},
+                                         self.connections)
+        return self._order[1]
 
     def feedthrough_order(self):
         """Instances in gauss-seidel's order: a direct-feedthrough source before its destinations."""

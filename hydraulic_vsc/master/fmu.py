@@ -99,6 +99,7 @@ class FMU:
         experiment = self.md.defaultExperiment
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
         self.declared_feedthrough = None   # None: as ModelStructure says; False: no output on an input; True: all
+        self._named, self._feeds = {}, {}   # names() by causality, feedthrough() by declared_feedthrough
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self.reuse = False    # free() keeps the instance, terminated, and the next instantiate() resets it
@@ -118,9 +119,12 @@ class FMU:
         return var
 
     def names(self, causality):
-        """The system's names of the variables of a causality, an array of numbers as its elements."""
-        return [x for v in self.md.modelVariables if v.causality == causality
-                for x in self._expand(self._system_name(v.name))]
+        """The system's names of the variables of a causality, an array of numbers as its elements (a new list;
+        made once per causality: every run asks)."""
+        if causality not in self._named:
+            self._named[causality] = [x for v in self.md.modelVariables if v.causality == causality
+                                      for x in self._expand(self._system_name(v.name))]
+        return list(self._named[causality])
 
     def _expand(self, name):
         """[name], or an array's element names."""
@@ -128,10 +132,16 @@ class FMU:
 
     def feedthrough(self):
         """{output name: set of input names it depends on directly}, from ModelStructure, or as the user
-        stated (declared_feedthrough False: none; True: every output on every input).
+        stated (declared_feedthrough False: none; True: every output on every input); made once per statement,
+        to be read, not changed.
 
         An output without a dependencies attribute depends on every input (FMI 2.0, 5.2.8).
         """
+        if self.declared_feedthrough not in self._feeds:
+            self._feeds[self.declared_feedthrough] = self._dependencies()
+        return self._feeds[self.declared_feedthrough]
+
+    def _dependencies(self):
         inputs = set(self.names("input"))
         if self.declared_feedthrough is not None:
             return {name: set(inputs) if self.declared_feedthrough else set() for name in self.names("output")}
@@ -260,8 +270,7 @@ class FMU:
                             self.python, self._held)
 
     def real_call(self, names, direction):
-        """(FMI function, instance, value references, values array) of the one call that gets (`direction`
-        "Get") or sets ("Set") the variables `names`, all Real (Float64) scalars, as typed.real_call."""
+        """The one call that gets ("Get") or sets ("Set") the Real variables `names`, as typed.real_call."""
         return typed.real_call(self._slave, [self.variables[x] for x in names], self.fmi3, direction)
 
     @property

@@ -204,8 +204,9 @@ class Exchanges:
 
 def call_costs(fmu, output, parameter, count=1, n=20000):
     """{call: us} of getReal of `count` values (`output` each), setReal of `count` values (`parameter` each) and
-    doStep, each made n times from C on the instantiated, initialized `fmu`: what an FMI call costs the C loop
-    (bench's floor). None without the library."""
+    doStep, each made n times from C on the instantiated, initialized `fmu`, the best of three: what an FMI
+    call costs the C loop (bench's floor). None without the library."""
+    import math
     import time
     lib = library()
     if lib is None:
@@ -227,11 +228,12 @@ def call_costs(fmu, output, parameter, count=1, n=20000):
     call = lib[1] if fmu.python else lib[0]
     costs = {}
     for i, name in enumerate(("getReal", "setReal", "doStep")):
-        t = time.process_time()
-        status = call.hvsc_repeat(plan, i, n, 0.0, 1e-9)
-        costs[name] = (time.process_time() - t) / n * 1e6
-        if status:
-            raise RuntimeError(f"{fmu.instance}: {name} returned status {status}")
+        for _ in range(3):   # the best of three: another process's work only ever adds
+            t = time.process_time()
+            status = call.hvsc_repeat(plan, i, n, 0.0, 1e-9)
+            costs[name] = min(costs.get(name, math.inf), (time.process_time() - t) / n * 1e6)
+            if status:
+                raise RuntimeError(f"{fmu.instance}: {name} returned status {status}")
     return costs
 
 

@@ -25,10 +25,9 @@ class HydraulicActuator(PlantSlot, Declared):
         self.tolerance = DEFAULT_TOLERANCE
         self.declare("u", float, C.input, "valve command (spool travel x_sp = k_sp u)", unit="1", start=0.0,
                      setter=self._set_command)
-        for name, unit, text in OUTPUTS:   # the model, built first if there is none (`model`); read several a step,
-            # so the property's call is skipped when the model is there
+        for name, unit, text in OUTPUTS:   # the model's, built first if there is none (build_model)
             self.declare(name, float, C.output, text, unit=unit, depends=("u",) if name == "x_sp" else (),
-                         getter=lambda name=name: (self._model or self.model).outputs[name])
+                         getter=lambda name=name: (self._model or self.build_model()).outputs[name])
         self.declare_parameters(self.params, self._reset, tunable=TUNABLE)
         for name, unit, text in (("x0", "m", "initial piston position"),
                                  ("v0", "m/s", "initial piston velocity"),
@@ -53,7 +52,7 @@ class HydraulicActuator(PlantSlot, Declared):
 
     def exit_initialization_mode(self):
         self._reset()  # start values may have changed since a get in initialization mode
-        self.model
+        self.build_model()
         self.stepping = True
 
     def do_step(self, current_time, step_size):

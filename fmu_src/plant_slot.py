@@ -27,21 +27,20 @@ class PlantSlot:
             self._model.params.validate()
         except ValueError as e:
             self.invalid(e)
-        self._model.set_command(self.u)   # rebuilds the right-hand side with the new values
+        self._model.retune()
 
     def _set_stuck(self, stuck):
         self.valve_stuck = bool(stuck)
         if self._model is not None:
-            self._model.stuck = self.valve_stuck
-        self._reset()
+            self._model.stuck = self.valve_stuck   # the model takes it in at once
 
     def _set_command(self, u):
         self.u = u
         if self._model is not None:
             self._model.set_command(u)
 
-    @property
-    def model(self):
+    def build_model(self):
+        """The model of the current parameters and the command held, built if there is none."""
         if self._model is None:
             args, kwargs = self.model_arguments()
             try:
@@ -54,7 +53,7 @@ class PlantSlot:
     def advance(self, current_time, step_size):
         """Advance the model over the step; a message if the state blew up, else None."""
         try:
-            self.model.advance(step_size)
+            (self._model or self.build_model()).advance(step_size)
         except ArithmeticError as e:
             return f"t={current_time + step_size:g} s: {e} (u={self.u!r})"
         return None

@@ -11,7 +11,7 @@ cdef (double, double) _orifices(double g, double x_sp, double p_i, double p_o, d
                                 double dp_lam)
 
 cdef class RightHandSide(System):
-    cdef public double g, A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam, p_cav, c_i, c_o, spool, tau
+    cdef public double g, A_i, A_o, d, k_e, x_e, m_a, p_s, p_e, dp_lam, p_cav, c_i, c_o, spool, tau, k_sp, x_sp_max
     cdef public bint moving
 
     @cython.locals(q_i=cython.double, q_o=cython.double, dp_i=cython.double, dp_o=cython.double)

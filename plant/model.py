@@ -50,7 +50,8 @@ def flows(p: PlantParameters, x_sp: float, p_i: float, p_o: float):
 
 
 def spool_target(p: PlantParameters, u: float) -> float:
-    """The spool position the command u asks for, k_sp u, within the travel limit +-x_sp_max [m]."""
+    """The spool position the command u asks for, k_sp u, within the travel limit +-x_sp_max [m] (of p, or of
+    a RightHandSide, which binds the two)."""
     return min(max(p.k_sp * u, -p.x_sp_max), p.x_sp_max)
 
 
@@ -68,8 +69,15 @@ class RightHandSide(System):
         self.g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
         self.A_i, self.A_o, self.d, self.k_e, self.x_e, self.m_a = p.A_i, p.A_o, p.d, p.k_e, p.x_e, p.m_a
         self.p_s, self.p_e, self.dp_lam, self.p_cav = p.p_s, p.p_e, p.dp_lam, p.p_cav
-        self.c_i, self.c_o, self.spool, self.tau = p.beta / p.V_i, p.beta / p.V_o, spool_target(p, u), p.tau
+        self.c_i, self.c_o, self.tau = p.beta / p.V_i, p.beta / p.V_o, p.tau
+        self.k_sp, self.x_sp_max = p.k_sp, p.x_sp_max
         self.moving = valve_dynamics and not stuck
+        self.hold(u)
+
+    def hold(self, u: float) -> None:
+        """Hold the command u [1]: the spool heads for spool_target (the spool's gain and travel limit are
+        bound here with the other parameters)."""
+        self.spool = spool_target(self, u)
 
     def derivatives(self, x, v, p_i, p_o, x_sp):
         """(dx/dt, dv/dt, dp_i/dt, dp_o/dt, dx_sp/dt) at the state (x, v, p_i, p_o, x_sp)."""
@@ -118,23 +126,41 @@ class HydraulicActuator:
         params.validate()
         self.params = params
         self.valve_dynamics = bool(valve_dynamics)
-        self.stuck = bool(stuck)   # a sticking valve: the spool stays where it is, whatever the command
+        self._stuck = bool(stuck)   # a sticking valve: the spool stays where it is, whatever the command
         half = 0.5 * (params.p_s + params.p_e)
         self.y = (float(x0), float(v0), half if p_i0 is None else float(p_i0),
                   half if p_o0 is None else float(p_o0), 0.0)
         # Error scales: a typical magnitude of each state, so that one tolerance serves all units.
         scale = (1e-2, 1e-1, params.p_s, params.p_s, params.k_sp)
         self._solver = DormandPrince(tolerance, [tolerance * s for s in scale])
-        self.set_command(0.0)
+        self.u = 0.0
+        self.retune()
+
+    @property
+    def stuck(self) -> bool:
+        """A sticking valve: the spool stays where it is, whatever the command; a change takes effect at once."""
+        return self._stuck
+
+    @stuck.setter
+    def stuck(self, stuck: bool) -> None:
+        self._stuck = bool(stuck)
+        self.retune()
+
+    def retune(self) -> None:
+        """Take in the current parameters and `stuck`, for the command held: the right-hand side is built anew
+        (call it after a change of `params`; set_command alone keeps the values last taken in)."""
+        self._rhs = rhs_of(self.params, self.u, self.valve_dynamics, self._stuck)
+        self.set_command(self.u)
+        self._update_outputs()   # F's areas are parameters too
 
     def set_command(self, u: float) -> None:
-        """Apply the command u (and the current parameters and `stuck`); a static valve's spool jumps to
-        spool_target at once, unless it is stuck."""
+        """Apply the command u [1], with the parameters as last taken in (retune); a static valve's spool jumps
+        to spool_target at once, unless it is stuck."""
         self.u = float(u)
-        self._rhs = rhs_of(self.params, self.u, self.valve_dynamics, self.stuck)
-        if not (self.valve_dynamics or self.stuck):
-            self.y = self.y[:4] + (spool_target(self.params, self.u),)
-        self._update_outputs()
+        self._rhs.hold(self.u)
+        if not (self.valve_dynamics or self._stuck):
+            self.y = self.y[:4] + (self._rhs.spool,)
+            self._update_outputs()   # else the state, and the outputs with it, are as they were
 
     def advance(self, h: float) -> None:
         """Integrate over h [s] with the command held. Raises ArithmeticError if the state blows up."""

@@ -56,7 +56,7 @@ def direct_loop(h, stop, t_step, controller, valve_dynamics, events=(), sensor=N
                 plant.stuck = value
             else:
                 setattr(plant.params, attr, value)
-            plant.set_command(plant.u)
+                plant.retune()
         o = plant.outputs
         F_m, v_m = (o["F"], o["v"]) if meter is None else meter.measure(o["F"], o["x"], o["v"])[::2]
         c = control(p, F_m, 1000.0 if k * h >= t_step - 1e-12 else 0.0, v_m, o["p_i"], o["p_o"], slope.value(v_m))

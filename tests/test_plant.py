@@ -147,3 +147,28 @@ def test_spool_travel_limit_and_a_stuck_spool():
     static.set_command(-5.0)
     static.advance(0.003)
     assert static.y[4] == 1e-4
+
+
+@pytest.mark.parametrize("valve_dynamics", [True, False])
+def test_a_command_alone_gives_a_retune_at_every_commands_numbers(valve_dynamics):
+    """set_command keeps the right-hand side and only moves the spool's target: the states and outputs are those
+    of a model retuned (its right-hand side built anew) at every command, to the bit, through the valve's limits
+    and a stuck spool; a parameter changed is taken in by retune, not by a command."""
+    quick, rebuilt = (HydraulicActuator(PlantParameters(), valve_dynamics=valve_dynamics) for _ in range(2))
+    for k in range(400):
+        u = 3.0 * math.sin(0.05 * k)
+        for m in (quick, rebuilt):
+            if k in (150, 200):
+                m.stuck = k == 150
+            m.set_command(u)
+        rebuilt.retune()
+        quick.advance(0.003)
+        rebuilt.advance(0.003)
+        assert (quick.y, quick.outputs) == (rebuilt.y, rebuilt.outputs), k
+    before = quick._rhs.derivatives(*quick.y)
+    quick.params.p_s *= 0.6
+    quick.set_command(quick.u)
+    assert quick._rhs.derivatives(*quick.y) == before
+    quick.retune()
+    assert quick._rhs.derivatives(*quick.y) == derivatives(quick.params, quick.y, quick.u, valve_dynamics)
+    assert quick._rhs.derivatives(*quick.y) != before

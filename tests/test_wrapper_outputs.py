@@ -75,11 +75,10 @@ def test_the_plant_fmu_gives_its_models_outputs_to_the_bit_through_faults(editio
                 if k == 100:
                     fmu.set(["p_s"], [0.6 * plant.params.p_s], time=k * 0.003)
                     plant.params.p_s *= 0.6
-                    plant.set_command(plant.u)
+                    plant.retune()
                 if k in (150, 200):
                     fmu.set(["valve_stuck"], [k == 150], time=k * 0.003)
                     plant.stuck = k == 150
-                    plant.set_command(plant.u)
                 u = 0.4 * math.sin(0.05 * k)
                 write([u])
                 plant.set_command(u)

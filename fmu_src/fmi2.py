@@ -1,11 +1,12 @@
 """The FMI 2.0 edition of a wrapper (pythonfmu): its declarations as pythonfmu variables, and what pythonfmu
 leaves out of a model description (units, ranges, dependencies, initial unknowns) added; its callbacks
-guarded (guard.py)."""
+guarded (guard.py), its Real values read and written through tables (access.py)."""
 from pythonfmu import Boolean, Fmi2Slave, Integer, Real
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 
 from ..hvsc_spec import BASE_UNITS
 from ..hvsc_spec.bounds import annotate
+from .access import FloatTables
 from .declared import Declared, bound_text, unit_definitions
 from .guard import guard
 
@@ -17,9 +18,11 @@ CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initializati
              "set_real", "set_integer", "set_boolean", "set_string")
 
 
-class Edition:
+class Edition(FloatTables):
     """Mixed in between a wrapper and Fmi2Slave: class X(Wrapper, Edition, Fmi2Slave)."""
     Status = Fmi2Status
+    FLOAT, FLOAT_NAME = Real, "Real"
+    get_real, set_real = FloatTables.get_floats, FloatTables.set_floats
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)

@@ -1,12 +1,14 @@
 """The FMI 3.0 edition of a wrapper (pythonfmu3): the same declarations as FMI 2.0 (fmi2.py) as pythonfmu3
 variables, with what pythonfmu3 leaves out (units with their definitions, min and max, output dependencies)
-added, the independent variable `time`, and its callbacks guarded (guard.py)."""
+added, the independent variable `time`, its callbacks guarded (guard.py), its Float64 values read and written through
+tables (access.py)."""
 from pythonfmu3 import Boolean, Float64, Int32
 from pythonfmu3 import DefaultExperiment as Experiment3
 from pythonfmu3.enums import Fmi3Causality, Fmi3Initial, Fmi3Status, Fmi3Variability
 
 from ..hvsc_spec import BASE_UNITS
 from ..hvsc_spec.bounds import annotate
+from .access import FloatTables
 from .declared import bound_text, unit_definitions
 from .guard import guard
 
@@ -18,9 +20,11 @@ CALLBACKS = ("enter_initialization_mode", "exit_initialization_mode", "do_step",
              "set_float64", "set_int32", "set_boolean", "set_string")
 
 
-class Edition:
+class Edition(FloatTables):
     """Mixed in between a wrapper and Fmi3Slave: class X3(Wrapper, Edition, Fmi3Slave)."""
     Status = Fmi3Status
+    FLOAT, FLOAT_NAME = Float64, "Float64"
+    get_float64, set_float64 = FloatTables.get_floats, FloatTables.set_floats
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)

@@ -9,20 +9,44 @@ exception, keeps them alive: a small leak per failed instance.
 """
 import ctypes
 import functools
+import inspect
+
+
+def _keep(slave, error):
+    if not getattr(error, "_hvsc_kept", False):  # nested guarded calls take the references once
+        for obj in (slave, type(slave), slave.log_queue):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        error._hvsc_kept = True
 
 
 def survive_fatal(method):
-    @functools.wraps(method)
-    def guarded(self, *args):
-        try:
-            return method(self, *args)
-        except BaseException as e:
-            if not getattr(e, "_hvsc_kept", False):  # nested guarded calls take the references once
-                for obj in (self, type(self), self.log_queue):
-                    ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
-                e._hvsc_kept = True
-            raise
-    return guarded
+    """method, guarded. Those of one or two arguments (the FMI calls of every step: get, set, do_step) take them
+    as such: CPython 3.11 runs a call of fixed arguments in the caller's frame loop, one through *args not."""
+    code = getattr(method, "__code__", None)
+    fixed = code is not None and not (code.co_flags & (inspect.CO_VARARGS | inspect.CO_VARKEYWORDS)
+                                      or method.__defaults__ or code.co_kwonlyargcount)
+    if fixed and code.co_argcount == 2:
+        def guarded(self, a):
+            try:
+                return method(self, a)
+            except BaseException as e:
+                _keep(self, e)
+                raise
+    elif fixed and code.co_argcount == 3:
+        def guarded(self, a, b):
+            try:
+                return method(self, a, b)
+            except BaseException as e:
+                _keep(self, e)
+                raise
+    else:
+        def guarded(self, *args):
+            try:
+                return method(self, *args)
+            except BaseException as e:
+                _keep(self, e)
+                raise
+    return functools.wraps(method)(guarded)
 
 
 def guard(cls, names):

@@ -11,12 +11,17 @@ import sys
 from hydraulic_vsc.master import FMU, CosimError
 
 
-def released(fmu_dir, fail):
-    """References to (log queue, class, slave) that exitInitializationMode plus fmi2FreeInstance release."""
+def exit_initialization(fmu):
+    fmu.call("exitInitializationMode")
+
+
+def released(fmu_dir, failing=exit_initialization, bad_parameter=False, expected=None):
+    """References to (log queue, class, slave) that `failing` (exitInitializationMode; bad_parameter: with one)
+    plus fmi2FreeInstance release; `expected`: the failure's message, None if the call must succeed."""
     fmu = FMU(fmu_dir / "VSCForceController.fmu", "probe")
     fmu.instantiate(0.0, 1.0)
     try:
-        if fail:
+        if bad_parameter:
             fmu.set(["K_sigma"], [0.0])
         fmu.call("enterInitializationMode")
         slave = next(o for o in gc.get_objects()
@@ -27,9 +32,10 @@ def released(fmu_dir, fail):
             return [sys.getrefcount(o) for o in held]
         before = counts()
         try:
-            fmu.call("exitInitializationMode")
+            failing(fmu)
+            assert expected is None
         except CosimError as e:
-            assert fail and "K_sigma must be > 0" in str(e)
+            assert expected and expected in str(e)
         fmu._slave.fmi2FreeInstance(fmu._slave.component)   # the library stays loaded while we count
         fmu._slave.component = None
         return [b - a for b, a in zip(before, counts())]
@@ -40,5 +46,17 @@ def released(fmu_dir, fail):
 
 
 def test_fatal_releases_the_slave_once_like_a_normal_life_cycle(fmu_dir):
-    assert released(fmu_dir, fail=False) == [1, 1, 1]
-    assert released(fmu_dir, fail=True) == [1, 1, 1]
+    assert released(fmu_dir) == [1, 1, 1]
+    assert released(fmu_dir, bad_parameter=True, expected="K_sigma must be > 0") == [1, 1, 1]
+
+
+def test_a_fatal_get_or_set_releases_the_slave_once_too(fmu_dir):
+    """The calls of every step (getReal, setReal: the guard's wrappers of one and two arguments) keep the
+    references on their Fatal path too: an Integer's value reference read or written as a Real."""
+    def get(fmu):
+        fmu.call("getReal", [fmu.variable("structure").valueReference])
+
+    def put(fmu):
+        fmu.call("setReal", [fmu.variable("structure").valueReference], [1.0])
+    for failing in (get, put):
+        assert released(fmu_dir, failing, expected="is not of type Real") == [1, 1, 1]

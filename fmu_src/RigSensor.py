@@ -19,10 +19,10 @@ class RigSensor(Declared):
         self._sensor = self._sample = None
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                         setter=lambda value, name=name: self._set_input(name, value))
-        for i, (name, unit, text) in enumerate(OUTPUTS):
+                         setter=self._input_setter(name))
+        for i, (name, unit, text) in enumerate(OUTPUTS):   # the property's call only when it must measure
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
-                         getter=lambda i=i: self.sample[i])
+                         getter=lambda i=i: (self._sample or self.sample)[i])
         self.declare_parameters(self.params, self._invalidate, tunable=("noise_F", "q_F", "noise_v", "q_x", "v_from_x"))
 
     def _invalidate(self, name=None):
@@ -33,9 +33,12 @@ class RigSensor(Declared):
             except ValueError as e:
                 self.fail(f"invalid parameter: {e}")
 
-    def _set_input(self, name, value):
-        setattr(self, name, value)
-        self._sample = None
+    def _input_setter(self, name):
+        """The setter of the input `name`: the value kept, the outputs to be measured anew (one call a value)."""
+        def set_input(value):
+            setattr(self, name, value)
+            self._sample = None
+        return set_input
 
     @property
     def sensor(self):

@@ -3,7 +3,7 @@
 The outputs are functions of the current inputs (direct feedthrough, declared in ModelStructure):
 the master samples the measurements at t_k and the command u_k is held over [t_k, t_k + h).
 """
-from ..controller import ControllerParameters, ForceController
+from ..controller import Command, ControllerParameters, ForceController
 from .declared import C, Declared, DefaultExperiment
 
 INPUTS = (("F", "N", "measured hydraulic force"),
@@ -45,15 +45,15 @@ class VSCForceController(Declared):
         self.law = ForceController(self.params)   # the control law and its memory
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
-                         setter=lambda value, name=name: self._set_input(name, value))
-        for name, unit, text in OUTPUTS:
+                         setter=self._input_setter(name))
+        for name, unit, text in OUTPUTS:   # the command's fields, by index (a tuple's item is the quicker read)
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
-                         getter=lambda name=name: getattr((self._evaluated or self.evaluated)[0], name))
+                         getter=lambda i=Command._fields.index(name): (self._evaluated or self.evaluated)[0][i])
         self.declare_parameters(self.params, self._invalidate, skip=LATER)
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
         self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                     setter=lambda value: self._set_input("x", value))
+                     setter=self._input_setter("x"))
         for i, (name, unit, text) in enumerate(OBSERVED):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
                          getter=lambda i=i: (self._evaluated or self.evaluated)[1][i])
@@ -62,9 +62,12 @@ class VSCForceController(Declared):
     def _invalidate(self, name=None):
         self._evaluated = None
 
-    def _set_input(self, name, value):
-        setattr(self, name, value)
-        self._evaluated = None
+    def _input_setter(self, name):
+        """The setter of the input `name`: the value kept, the outputs to be evaluated anew (one call a value)."""
+        def set_input(value):
+            setattr(self, name, value)
+            self._evaluated = None
+        return set_input
 
     @property
     def evaluated(self):

@@ -54,27 +54,11 @@ def loop_per_step(build_dir, isolate=False):
     return min(r.loop_s for r in runs), len(runs[0].time) - 1, runs[0]
 
 
-def loop_calls(build_dir):
-    """[(call, number of values)] of the baseline's exchange step as the loop makes it in C, or None where
-    the loop runs in Python."""
-    sc = api.load_scenario("baseline")
-    fmus = api.resolve_fmus(sc, None, build_dir)
-    system = api.system_of(sc, fmus)
-    system.keep_instances(list(fmus))   # the run's plan is kept with its instances
-    try:
-        system.run(sc.step, 10 * sc.step)
-        return native.kept_plan(system)
-    finally:
-        system.close()
-
-
 def fmi_call_costs(build_dir, n=5000):
-    """({call: us} of setReal, getReal and doStep of one value of pythonfmu's trivial SignalSource, made as the
-    stepping loop makes them (from C, master.native, where it runs there); the same through the master's
-    Python accessors; where the first were made; us of the loop's own calls of an exchange step, with their
-    numbers of values, on that FMU, or None)."""
+    """({call: us} of setReal, getReal and doStep of one value of the trivial SignalSource, made as the stepping
+    loop makes them (from C, master.native, where it runs there); the same through the master's Python
+    accessors; where the first were made)."""
     fmu = FMU(builder.fmu_path("SignalSource", build_dir), "probe")
-    calls = loop_calls(build_dir)
     fmu.instantiate(0.0, 1e9)
     try:
         fmu.enter_initialization()
@@ -88,10 +72,9 @@ def fmi_call_costs(build_dir, n=5000):
             for _ in range(n):
                 f()
             costs[name] = (time.perf_counter() - t) / n * 1e6
-        if native.status() != "compiled" or calls is None:
-            return costs, costs, f"from Python ({native.status()})", None
-        by_count = {k: native.call_costs(fmu, "y", "value", k, 4 * n) for k in {1, *(k for _, k in calls if k)}}
-        return by_count[1], costs, "from C, as the loop makes them", sum(by_count[k or 1][c] for c, k in calls)
+        if native.status() != "compiled":
+            return costs, costs, f"from Python ({native.status()})"
+        return native.call_costs(fmu, "y", "value", 4 * n), costs, "from C, as the loop makes them"
     finally:
         fmu.free()
 
@@ -249,7 +232,7 @@ def measure(build_dir, runs, stage=lambda what: None):
         m.commands, m.native = res["plant.u"][:-1], res.native
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
         stage("FMI calls")
-        m.calls, m.python_calls, m.exchanges, m.counted_us = fmi_call_costs(build_dir)
+        m.calls, m.python_calls, m.exchanges = fmi_call_costs(build_dir)
         stage("the modules")
         costs = [module_costs(res) for _ in range(3)]   # the best of three, as the loop's
         m.plant_us, m.law_us, m.eq22_us = (min(c[i] for c in costs) for i in range(3))

@@ -152,8 +152,8 @@ def measure(build_dir, m, runs):
         m.fixed = {which: endurance.in_fresh_process("one_worker", runs, str(build_dir), str(Path(tmp) / which),
                                                      which, module="studies") for which in ("today", "now")}
     calls = m.calls
-    m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]   # one value a call
-    m.floor_us = (m.counted_us or m.fmi_us) + m.kernel_us + m.law_us
+    m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
+    m.floor_us = m.fmi_us + m.kernel_us + m.law_us
     return m
 
 
@@ -165,7 +165,6 @@ def lines(m, cpu):
     def verdict(ok):
         return "met" if ok else "NOT MET"
     study_min = (now[2] + 1e4 / now[0]) / 60   # the start, then 10^4 runs at the steady rate
-    one = m.per_step / (m.fmi_us + m.kernel_us + m.law_us)
     return ["", f"large studies ({STUDY}: 10 s runs of the paper's test; {cpu}; today = the path before: "
             "every run's signals as CSV, fresh instances, the exchanges in Python; now = the default: the table row "
             "only, instances reset, the exchanges in C):",
@@ -183,8 +182,7 @@ def lines(m, cpu):
             f"{fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: {verdict(fixed['now']['last_s'] <= 2e-3)})",
             f"  memory over {fixed['now']['runs'] + 1} such runs: today {fixed['today']['growth_mb']:+.2f} MB, now "
             f"{growth:+.2f} MB (target < 1 MB: {verdict(growth < 1.0)})",
-            f"  an exchange step {m.per_step:.1f} us against its floor {m.floor_us:.1f} us (its FMI calls, made "
-            f"on the trivial FMU with their numbers of values, {m.counted_us or m.fmi_us:.1f}; plant kernel "
-            f"({m.kernel_kind}) {m.kernel_us:.1f}; law {m.law_us:.1f}): {m.per_step / m.floor_us:.2f}x (target <= 1.25: "
-            f"{verdict(m.per_step <= 1.25 * m.floor_us)})",
-            f"  the same with one value a call ({m.fmi_us:.1f} us of FMI calls): {one:.2f}x"]
+            f"  an exchange step {m.per_step:.1f} us against its floor {m.floor_us:.1f} us (its seven FMI calls, one "
+            f"value each on the trivial FMU, {m.exchanges}, {m.fmi_us:.1f}; plant kernel ({m.kernel_kind}) "
+            f"{m.kernel_us:.1f}; law {m.law_us:.1f}): {m.per_step / m.floor_us:.2f}x (target <= 1.25: "
+            f"{verdict(m.per_step <= 1.25 * m.floor_us)})"]

@@ -202,29 +202,27 @@ class Exchanges:
         p.fmu.failure("set" if kind == "set" else "get")(status)   # raises
 
 
-def call_costs(fmu, output, parameter, count=1, n=20000):
-    """{call: us} of getReal of `count` values (`output` each), setReal of `count` values (`parameter` each) and
-    doStep, each made n times from C on the instantiated, initialized `fmu`, the best of three: what an FMI
-    call costs the C loop (bench's floor). None without the library."""
+def call_costs(fmu, output, parameter, n=20000):
+    """{call: us} of getReal of `output`, setReal of `parameter` and doStep, each made n times from C on the
+    instantiated, initialized `fmu`, the best of three: what an FMI call costs the C loop (bench's floor).
+    None without the library."""
     import math
     import time
     lib = library()
     if lib is None:
         return None
-    values = (c_double * count)()
-    get_f, instance, get_vr, _ = fmu.real_call([output], "Get")
-    set_f, _, set_vr, _ = fmu.real_call([parameter], "Set")
+    values = (c_double * 1)()
+    get_f, instance, get_vrs, _ = fmu.real_call([output], "Get")
+    set_f, _, set_vrs, buffer = fmu.real_call([parameter], "Set")
     step_f, _ = fmu.step_call()
-    get_vrs, set_vrs = (get_vr._type_ * count)(), (set_vr._type_ * count)()
-    get_vrs[:], set_vrs[:] = [get_vr[0]] * count, [set_vr[0]] * count
-    buffer, columns = (c_double * count)(), _array(c_long, list(range(count)))
+    column = _array(c_long, [0])
     ops = (_Op * 3)(_Op(kind=GET, fmi3=fmu.fmi3, function=ctypes.cast(get_f, c_void_p), instance=instance,
-                        vrs=ctypes.cast(get_vrs, c_void_p), n=count, columns=ctypes.cast(columns, c_void_p)),
+                        vrs=ctypes.cast(get_vrs, c_void_p), n=1, columns=ctypes.cast(column, c_void_p)),
                     _Op(kind=SET, fmi3=fmu.fmi3, function=ctypes.cast(set_f, c_void_p), instance=instance,
-                        vrs=ctypes.cast(set_vrs, c_void_p), n=count, buffer=ctypes.cast(buffer, c_void_p),
-                        columns=ctypes.cast(columns, c_void_p), inputs=ctypes.cast(columns, c_void_p)),
+                        vrs=ctypes.cast(set_vrs, c_void_p), n=1, buffer=ctypes.cast(buffer, c_void_p),
+                        columns=ctypes.cast(column, c_void_p), inputs=ctypes.cast(column, c_void_p)),
                     _Op(kind=STEP, fmi3=fmu.fmi3, function=ctypes.cast(step_f, c_void_p), instance=instance))
-    plan = _Plan(ops=ops, exchange=3, values=values, width=count)
+    plan = _Plan(ops=ops, exchange=3, values=values, width=1)
     call = lib[1] if fmu.python else lib[0]
     costs = {}
     for i, name in enumerate(("getReal", "setReal", "doStep")):
@@ -235,16 +233,6 @@ def call_costs(fmu, output, parameter, count=1, n=20000):
             if status:
                 raise RuntimeError(f"{fmu.instance}: {name} returned status {status}")
     return costs
-
-
-def kept_plan(system):
-    """[(call, number of values)] of the C plan the system's last run kept (its exchange step's FMI calls in
-    their order: "setReal", "getReal", "doStep"), or None."""
-    kept = _PLANS.get(system)
-    if kept is None:
-        return None
-    names = {SET: "setReal", GET: "getReal", STEP: "doStep"}
-    return [(names[op.kind], op.n if op.kind != STEP else 0) for op in kept[1].ops]
 
 
 def _names(run, columns):

@@ -38,7 +38,6 @@ class FloatTables:
         else:
             self._getters[vr], self._setters[vr] = var.getter, var.setter
 
-
     def get_floats(self, vrs):
         """The values of the floating-point variables vrs (the edition's get_real or get_float64)."""
         getters = self._getters

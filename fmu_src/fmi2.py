@@ -10,6 +10,8 @@ from .access import FloatTables
 from .declared import Declared, bound_text, unit_definitions
 from .guard import guard
 
+# by name, as dicts: Enum[name] is a Python call, and a reset registers every variable again
+_VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi2Variability, Fmi2Initial, Fmi2Causality))
 _TYPES = {float: Real, int: Integer, bool: Boolean}
 
 # The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
@@ -29,11 +31,12 @@ class Edition(FloatTables):
         guard(cls, CALLBACKS)
 
     def _register(self, d, getter, setter, start):
-        options = dict(variability=Fmi2Variability[d.variability])
+        options = dict(variability=_VARIABILITY[d.variability])
         if d.initial:
-            options["initial"] = Fmi2Initial[d.initial]
-        self.register_variable(_TYPES[d.kind](d.name, causality=Fmi2Causality[d.causality], description=d.description,
-                                              getter=getter, setter=setter, start=start, **options))
+            options["initial"] = _INITIAL[d.initial]
+        self.register_variable(_TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality],
+                                              description=d.description, getter=getter, setter=setter, start=start,
+                                              **options))
 
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)

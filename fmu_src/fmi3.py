@@ -12,6 +12,8 @@ from .access import FloatTables
 from .declared import bound_text, unit_definitions
 from .guard import guard
 
+# by name, as dicts: Enum[name] is a Python call, and a reset registers every variable again
+_VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi3Variability, Fmi3Initial, Fmi3Causality))
 _TYPES = {float: Float64, int: Int32, bool: Boolean}
 
 # The methods pythonfmu3's binary calls; an exception escaping any of them becomes fmi3Fatal.
@@ -49,14 +51,14 @@ class Edition(FloatTables):
                                        getter=lambda: self._time))
 
     def _register(self, d, getter, setter, start):
-        options = dict(variability=Fmi3Variability[d.variability])
+        options = dict(variability=_VARIABILITY[d.variability])
         if d.initial:
-            options["initial"] = Fmi3Initial[d.initial]
+            options["initial"] = _INITIAL[d.initial]
         if d.kind is float:
             options["unit"] = d.unit
         if start is None and d.causality != "output":   # pythonfmu3 writes no start of its own
             start = getter() if getter else getattr(self, d.name)
-        self.register_variable(_TYPES[d.kind](d.name, causality=Fmi3Causality[d.causality],
+        self.register_variable(_TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality],
                                               description=d.description, getter=getter, setter=setter,
                                               start=start, **options))
 

@@ -95,8 +95,8 @@ class AdaptiveSlidingMode:
         e = F - F_r
         s = 0.0 if self.z is None else e + self.z
         r_f = low_pass_stages(p, self.r_f, self.h, rate - gamma(p, e) - p.K_s * s)
-        c = valve_command(p, r_f[-1], v, p_i, p_o, a, self.estimator.estimate)
-        return _Sample(c._replace(sigma=F - F_d), s, r_f, abs(c.u_c + c.u_n) > p.u_max)
+        c = valve_command(p, F - F_d, r_f[-1], v, p_i, p_o, a, self.estimator.estimate)
+        return _Sample(c, s, r_f, abs(c.u_c + c.u_n) > p.u_max)
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
         """u from the measured F [N], the reference F_d [N], v [m/s], p_i, p_o [Pa] and the acceleration estimate

@@ -40,16 +40,16 @@ def rate_scale(p: ControllerParameters, k_e: float = None) -> float:
     return 1.0 + (1.0 - p.lambda_v) * hydraulic_stiffness(p) / (p.k_e if k_e is None else k_e)
 
 
-def valve_command(p: ControllerParameters, r_f: float, v: float, p_i: float, p_o: float, a: float,
+def valve_command(p: ControllerParameters, sigma: float, r_f: float, v: float, p_i: float, p_o: float, a: float,
                   k_e: float = None) -> Command:
     """The command of structures 2 and 3: lambda_v of eq (22)'s velocity term and the filtered rate demand r_f
-    [N/s] scaled by g (rate_scale, with k_e), over k_sp xi; sigma is left 0 for the caller to fill in."""
+    [N/s] scaled by g (rate_scale, with k_e), over k_sp xi; sigma [N] is the sliding variable it reports."""
     velocity = p.lambda_v * velocity_term(p, v, a)
     rate = p.V_i / p.beta * rate_scale(p, k_e) * r_f
     k = p.k_sp * xi(p, p_i, p_o, extending=velocity + rate >= 0.0)
     u_c, u_n = velocity / k, rate / k
     u = min(max(u_c + u_n, -p.u_max), p.u_max)
-    return Command(u, u_c, u_n, 0.0, k / p.k_sp)
+    return Command(u, u_c, u_n, sigma, k / p.k_sp)
 
 
 def low_pass(T: float, previous, h: float, value: float) -> float:
@@ -107,8 +107,8 @@ class IntegralSlidingMode:
         s = 0.0 if self.z is None else sigma + self.z + (change if jump else 0.0)
         r = (0.0 if jump else change / self.h) - gamma(p, sigma) - p.K_s * s
         r_f = low_pass_stages(p, self.r_f, self.h, r)
-        c = valve_command(p, r_f[-1], v, p_i, p_o, a)
-        return _Sample(c._replace(sigma=sigma), s, r_f, abs(c.u_c + c.u_n) > p.u_max)
+        c = valve_command(p, sigma, r_f[-1], v, p_i, p_o, a)
+        return _Sample(c, s, r_f, abs(c.u_c + c.u_n) > p.u_max)
 
     def command(self, F: float, F_d: float, v: float, p_i: float, p_o: float, a: float = 0.0) -> Command:
         """u from the measured F [N], the reference F_d [N], v [m/s], p_i, p_o [Pa] and the acceleration estimate

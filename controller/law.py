@@ -65,13 +65,15 @@ def xi(p: ControllerParameters, p_i: float, p_o: float, extending: bool) -> floa
     Pressure differences below zero count as zero: the measured pressures may overshoot p_s or p_e,
     and xi must stay positive for the sign of u to be the sign of the bracket.
     """
+    # each parameter read once (an attribute lookup each): xi is evaluated at every step
+    A_i, A_o, p_s, p_e = p.A_i, p.A_o, p.p_s, p.p_e
     g = p.C_d * p.w * math.sqrt(2.0 / p.rho)
     if extending:
-        a, b = p.p_s - p_i, p_o - p.p_e
+        a, b = p_s - p_i, p_o - p_e
     else:
-        a, b = p_i - p.p_e, p.p_s - p_o
-    value = g * (p.A_i * math.sqrt(max(a, 0.0)) + p.A_o * math.sqrt(max(b, 0.0)))
-    floor = p.xi_floor * g * (p.A_i + p.A_o) * math.sqrt(0.5 * (p.p_s - p.p_e))
+        a, b = p_i - p_e, p_s - p_o
+    value = g * (A_i * math.sqrt(max(a, 0.0)) + A_o * math.sqrt(max(b, 0.0)))
+    floor = p.xi_floor * g * (A_i + A_o) * math.sqrt(0.5 * (p_s - p_e))
     return max(value, floor)
 
 

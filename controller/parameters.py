@@ -13,7 +13,7 @@ EQ22, INTEGRAL, ADAPTIVE = 1, 2, 3   # control structures: the paper's eq (22); 
 # (controller.integral); the same around a reference model with an estimate of k_e (controller.adaptive)
 
 
-@dataclass
+@dataclass(slots=True)
 class ControllerParameters:
     reaching_law: int = _p(CONSTANT, "1", "reaching law: 1 constant (eq 15), 2 constant plus proportional (eq 17), "
                            "3 power (eq 19)", min=1, max=3)

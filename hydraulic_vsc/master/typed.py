@@ -10,6 +10,7 @@ each recorded, connected and set like a scalar; one get or set call serves all o
 import itertools
 import math
 import re
+import weakref
 
 # FMI 3.0's types -> the family the master treats them as (FMI 2.0's names are their own family)
 FAMILY = {"Real": "Real", "Float32": "Real", "Float64": "Real", "Integer": "Integer", "Enumeration": "Enumeration",
@@ -233,7 +234,9 @@ def _layout(variables, positions):
     return [w for w, _ in wholes.values()], offsets, count
 
 
-_HELD = {}   # a library's handle -> the library called holding Python's lock (a PyDLL is costly to make)
+# an instance's library, called holding Python's lock (a PyDLL costs about 60 us to make): it goes with the
+# instance, whose library fmpy unloads when it is freed
+_HELD = weakref.WeakKeyDictionary()
 
 
 def prepared(slave, name, hold_gil=False):
@@ -243,9 +246,9 @@ def prepared(slave, name, hold_gil=False):
     object of its own: fmpy's, with its argument types, stays as it was. hold_gil: called without releasing
     Python's lock, for a binary that would take it back at once (pythonfmu's: 0.7 us a call saved here)."""
     from ctypes import PyDLL, c_int
-    if hold_gil and slave.dll._handle not in _HELD:
-        _HELD[slave.dll._handle] = PyDLL(None, handle=slave.dll._handle)
-    function = (_HELD[slave.dll._handle] if hold_gil else slave.dll)[name]
+    if hold_gil and slave not in _HELD:
+        _HELD[slave] = PyDLL(None, handle=slave.dll._handle)
+    function = (_HELD[slave] if hold_gil else slave.dll)[name]
     function.restype = c_int
     return function
 

@@ -113,6 +113,7 @@ class CoSimulation:
         `folder` like the signals' tables."""
         names = names or {}
         self._order = None   # (the FMUs' stated feedthrough, gauss-seidel's stages for it), made at a run
+        self._known = {}     # 'instance.variable' -> its model variable, as variable() found it
         for label, table in (("name map", names), ("feedthrough", feedthrough or {}), ("inputs", inputs or {})):
             unknown = set(table) - set(fmus)
             if unknown:
@@ -287,11 +288,13 @@ class CoSimulation:
         return self.fmus[instance].variable(variable, causality)
 
     def variable(self, name):
-        """The model variable 'instance.variable'."""
-        return self._var(name, None)
+        """The model variable 'instance.variable' (looked up once: every run asks for each column's)."""
+        if name not in self._known:
+            self._known[name] = self._var(name, None)
+        return self._known[name]
 
     def unit(self, name):
-        return unit_of(self._var(name, None))
+        return unit_of(self.variable(name))
 
     def stages(self, coupling="gauss-seidel"):
         """The visits of an exchange (master.graph.Stage): gauss-seidel's order and algebraic loops, or

@@ -1,16 +1,14 @@
-"""One FMI 2.0 or 3.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling."""
+"""One FMI 2.0 or 3.0 co-simulation FMU loaded with fmpy: its interface, typed access, log and failure handling
+(the stepping loop's prepared calls: master.calls)."""
 import zipfile
-from ctypes import byref
 from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
 from ..hvsc_spec import bounds
-from .errors import CosimError, Terminated, did_you_mean
+from .calls import ERROR, STATUS, PreparedCalls
+from .errors import CosimError, did_you_mean
 from .logger import INSTANCES, callbacks
 from .unzip import check_archive, unzip_to_temp
-
-_STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
-DISCARD, ERROR = 2, 3
 
 
 def _strict_bounds(path):
@@ -42,7 +40,7 @@ def _extracted(path, md):
     return _EXTRACTED[key]
 
 
-class FMU:
+class FMU(PreparedCalls):
     """A loaded, not yet instantiated FMU. `path` is the .fmu file; `instance` the instance name.
 
     `names` maps the names the system uses to the FMU's own ({"F": "force"}): everything outside this
@@ -100,6 +98,7 @@ class FMU:
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
         self.declared_feedthrough = None   # None: as ModelStructure says; False: no output on an input; True: all
         self._named, self._feeds = {}, {}   # names() by causality, feedthrough() by declared_feedthrough
+        self.accessors = {}   # the instance's readers, writers and stepper, kept while it lives (PreparedCalls)
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self.reuse = False    # free() keeps the instance, terminated, and the next instantiate() resets it
@@ -164,7 +163,7 @@ class FMU:
 
     # --- life cycle -------------------------------------------------------------------------------
     def _receive(self, status, message):
-        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
         self.log.append((label, message))
         if self.verbose:
             try:
@@ -181,6 +180,7 @@ class FMU:
             self._reset()
             return
         self._unzipped = _extracted(self.path, self.md)
+        self.accessors.clear()   # a new instance: the old one's calls are no use
         INSTANCES[self.instance] = self
         kwargs = dict(guid=self.md.guid, unzipDirectory=self._unzipped,
                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.instance)
@@ -258,96 +258,6 @@ class FMU:
         for kind, (vrs, vals) in groups.items():
             self.call(f"set{kind}", vrs, vals, time=time)
 
-    def reader(self, names):
-        """A function of no arguments returning the current values of the numeric variables `names` (a list,
-        Booleans as 0/1); its ctypes arrays are made once: the reader is called at every exchange step."""
-        return typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("get"),
-                            self.python)
-
-    def writer(self, names):
-        """A function taking a sequence of numbers for the variables `names`, made once like reader."""
-        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("set"),
-                            self.python, self._held)
-
-    def real_call(self, names, direction):
-        """The one call that gets ("Get") or sets ("Set") the Real variables `names`, as typed.real_call."""
-        return typed.real_call(self._slave, [self.variables[x] for x in names], self.fmi3, direction)
-
-    @property
-    def component(self):
-        """The instance's address (fmi2Component, fmi3Instance), for master.native."""
-        return self._slave.component
-
-    def step_call(self):
-        """(the FMU's doStep function, its instance), for master.native."""
-        return typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep"), self.component
-
-    def stepper(self):
-        """A function (t, h) doing one doStep from t over h, through a prepared call (typed.prepared)."""
-        from ctypes import c_bool, c_double, c_void_p
-        component = c_void_p(self._slave.component)
-        do_step = typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep", self.python)
-        if not self.fmi3:
-            def step2(t, h):
-                status = do_step(component, c_double(t), c_double(h), 1)
-                if status > typed.WARNING:
-                    self.stepped(status, t, h)
-            return step2
-        event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
-        flags = (byref(event), byref(terminate), byref(early), byref(last))
-
-        def step(t, h):
-            status = do_step(component, c_double(t), c_double(h), True, *flags)
-            if status > typed.WARNING or terminate.value or early.value:
-                self.stepped(status, t, h, terminate.value, early.value, last.value)
-        return step
-
-    def stepped(self, status, t, h, terminate=False, early=False, last=0.0):
-        """Raise what a doStep(t, h) that did not simply succeed means: CosimError for a status worse than
-        warning, Terminated for an FMU that asks to end the simulation (FMI 2.0: fmi2Discard, then
-        fmi2Terminated; 3.0: terminateSimulation), CosimError for an FMI 3.0 early return (_returned3)."""
-        if status > typed.WARNING:
-            if status == DISCARD and not self.fmi3:
-                self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
-            self.failure("doStep")(status, t)
-        self._returned3(t, h, terminate, early, last)
-
-    def failure(self, name):
-        """failed(status, t=None) for a prepared call `name`: raises CosimError naming the FMU, the call, the
-        time and the FMU's own account of it (its latest error line, else its latest line), as _guarded does
-        for fmpy's calls: an error ends the run, so no error line of an earlier call is there to be taken."""
-        def failed(status, t=None):
-            self._failed = status >= ERROR
-            when = f" at t = {t:.6g} s" if t is not None else ""
-            label = _STATUS[status].lower() if 0 <= status < len(_STATUS) else f"status {status}"
-            raise CosimError(f"{self.instance}: {name} returned {label}{when}{self._last_log()}")
-        return failed
-
-    def _terminated2(self, t, h):
-        """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,
-        4.2.3: fmi2GetBooleanStatus(fmi2Terminated)), at its fmi2LastSuccessfulTime (t + h if it gives none)."""
-        from fmpy.fmi1 import FMICallException
-        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
-        try:
-            if not self._slave.getBooleanStatus(fmi2Terminated):
-                return
-        except FMICallException:   # an FMU that cannot say: an ordinary discard
-            return
-        try:
-            when = self._slave.getRealStatus(fmi2LastSuccessfulTime)
-        except FMICallException:
-            when = t + h
-        raise Terminated(self.instance, min(max(when, t), t + h))
-
-    def _returned3(self, t, h, terminate, early, last):
-        """fmi3DoStep(t, h) returned terminateSimulation or earlyReturn: the run ends at t + h, as fmpy and
-        fmusim end it; an early return, which the master does not allow at instantiation (earlyReturnAllowed
-        false: its grid is fixed), is an error (FMI 3.0, fmi3DoStep), as it is in both."""
-        if early:
-            raise CosimError(f"{self.instance}: doStep returned early at t = {last:.6g} s (step from t = {t:.6g} s), "
-                             f"which this master does not allow (earlyReturnAllowed false){self._last_log()}")
-        raise Terminated(self.instance, t + h)
-
     def _guarded(self, function, name, time=None):
         """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.
 
@@ -363,7 +273,7 @@ class FMU:
                 self._failed = e.status >= ERROR
                 t = args[0] if name == "doStep" else time
                 when = f" at t = {t:.6g} s" if t is not None else ""
-                raise CosimError(f"{self.instance}: {name} returned {_STATUS[e.status].lower()}{when}"
+                raise CosimError(f"{self.instance}: {name} returned {STATUS[e.status].lower()}{when}"
                                  f"{self._last_log(since)}") from None
         return guarded
 
@@ -388,6 +298,7 @@ class FMU:
                 self._slave.freeInstance()
             finally:
                 self._slave = None
+                self.accessors.clear()
         if INSTANCES.get(self.instance) is self:
             del INSTANCES[self.instance]
         imports.released(self._imports)

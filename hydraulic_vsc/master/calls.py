@@ -1,0 +1,113 @@
+"""An FMU's FMI calls as the stepping loop makes them: prepared ctypes functions over ready-made arrays, their
+status checked by the master (master.fmu's FMU has them; master.native calls the same functions from C)."""
+from . import typed
+from .errors import CosimError, Terminated
+
+STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+DISCARD, ERROR = 2, 3
+
+
+class PreparedCalls:
+    """Mixed into FMU, whose instance (`_slave`), variables, `fmi3`, `python`, `instance`, `accessors` and
+    `_last_log` these use."""
+
+    def reader(self, names):
+        """A function of no arguments returning the current values of the numeric variables `names` (a list,
+        Booleans as 0/1); its ctypes arrays are made once, and kept for the instance's next runs (a reset keeps
+        the instance): the reader is called at every exchange step."""
+        key = ("get", *names)
+        if key not in self.accessors:
+            self.accessors[key] = typed.reader(self._slave, [self.variables[x] for x in names], self.fmi3,
+                                               self.failure("get"), self.python)
+        return self.accessors[key]
+
+    def writer(self, names):
+        """A function taking a sequence of numbers for the variables `names`, made once a run (not kept: the
+        elements of an array that it does not write get the values held when it is made)."""
+        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("set"),
+                            self.python, self._held)
+
+    def real_call(self, names, direction):
+        """The one call that gets ("Get") or sets ("Set") the Real variables `names`, as typed.real_call."""
+        return typed.real_call(self._slave, [self.variables[x] for x in names], self.fmi3, direction)
+
+    @property
+    def component(self):
+        """The instance's address (fmi2Component, fmi3Instance), for master.native."""
+        return self._slave.component
+
+    def step_call(self):
+        """(the FMU's doStep function, its instance), for master.native."""
+        return typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep"), self.component
+
+    def stepper(self):
+        """A function (t, h) doing one doStep from t over h, through a prepared call (typed.prepared); kept, as
+        a reader is."""
+        if "step" not in self.accessors:
+            self.accessors["step"] = self._stepper()
+        return self.accessors["step"]
+
+    def _stepper(self):
+        from ctypes import byref, c_bool, c_double, c_void_p
+        component = c_void_p(self._slave.component)
+        do_step = typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep", self.python)
+        if not self.fmi3:
+            def step2(t, h):
+                status = do_step(component, c_double(t), c_double(h), 1)
+                if status > typed.WARNING:
+                    self.stepped(status, t, h)
+            return step2
+        event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double()
+        flags = (byref(event), byref(terminate), byref(early), byref(last))
+
+        def step(t, h):
+            status = do_step(component, c_double(t), c_double(h), True, *flags)
+            if status > typed.WARNING or terminate.value or early.value:
+                self.stepped(status, t, h, terminate.value, early.value, last.value)
+        return step
+
+    def stepped(self, status, t, h, terminate=False, early=False, last=0.0):
+        """Raise what a doStep(t, h) that did not simply succeed means: CosimError for a status worse than
+        warning, Terminated for an FMU that asks to end the simulation (FMI 2.0: fmi2Discard, then
+        fmi2Terminated; 3.0: terminateSimulation), CosimError for an FMI 3.0 early return (_returned3)."""
+        if status > typed.WARNING:
+            if status == DISCARD and not self.fmi3:
+                self._terminated2(t, h)   # raises Terminated if the FMU asks to end the simulation
+            self.failure("doStep")(status, t)
+        self._returned3(t, h, terminate, early, last)
+
+    def failure(self, name):
+        """failed(status, t=None) for a prepared call `name`: raises CosimError naming the FMU, the call, the
+        time and the FMU's own account of it (its latest error line, else its latest line), as _guarded does
+        for fmpy's calls: an error ends the run, so no error line of an earlier call is there to be taken."""
+        def failed(status, t=None):
+            self._failed = status >= ERROR
+            when = f" at t = {t:.6g} s" if t is not None else ""
+            label = STATUS[status].lower() if 0 <= status < len(STATUS) else f"status {status}"
+            raise CosimError(f"{self.instance}: {name} returned {label}{when}{self._last_log()}")
+        return failed
+
+    def _terminated2(self, t, h):
+        """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,
+        4.2.3: fmi2GetBooleanStatus(fmi2Terminated)), at its fmi2LastSuccessfulTime (t + h if it gives none)."""
+        from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+        try:
+            if not self._slave.getBooleanStatus(fmi2Terminated):
+                return
+        except FMICallException:   # an FMU that cannot say: an ordinary discard
+            return
+        try:
+            when = self._slave.getRealStatus(fmi2LastSuccessfulTime)
+        except FMICallException:
+            when = t + h
+        raise Terminated(self.instance, min(max(when, t), t + h))
+
+    def _returned3(self, t, h, terminate, early, last):
+        """fmi3DoStep(t, h) returned terminateSimulation or earlyReturn: the run ends at t + h, as fmpy and
+        fmusim end it; an early return, which the master does not allow at instantiation (earlyReturnAllowed
+        false: its grid is fixed), is an error (FMI 3.0, fmi3DoStep), as it is in both."""
+        if early:
+            raise CosimError(f"{self.instance}: doStep returned early at t = {last:.6g} s (step from t = {t:.6g} s), "
+                             f"which this master does not allow (earlyReturnAllowed false){self._last_log()}")
+        raise Terminated(self.instance, t + h)

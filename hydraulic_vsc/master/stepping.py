@@ -17,6 +17,8 @@ from . import loops, native, typed
 from .typed import NUMERIC, family
 
 FLUSH_EVERY = 500   # exchanges between writes to a sink
+
+
 class _Port(NamedTuple):
     """One FMU as the stepping loop sees it: column indices, ready-made FMI accessors."""
     inputs: list        # column index of each driven input

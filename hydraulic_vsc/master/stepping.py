@@ -2,7 +2,9 @@
 loops iterated), the steps, the rows recorded.
 
 Everything an exchange needs is made before the first one: per FMU a reader of its recorded outputs and a
-writer of its driven inputs over ctypes arrays (master.typed), and per input where its value comes from.
+writer of its driven inputs over ctypes arrays (master.typed), and per input where its value comes from. A run
+whose exchanged variables are all Real scalars, with no algebraic loop, makes the same exchanges in C
+(master.native) between its events; this loop makes everyone else's.
 """
 import math
 import struct

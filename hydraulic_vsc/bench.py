@@ -48,9 +48,10 @@ def whole_process(build_dir, out):
 
 
 def loop_per_step(build_dir, isolate=False):
-    """(loop [s] for the baseline, number of exchange steps, one run's Results): the stepping loop alone,
-    best of three; isolate: each FMU in its worker process (--isolate)."""
-    runs = [api.run(build_dir=build_dir, isolate=isolate) for _ in range(3)]
+    """(loop [s] for the baseline, number of exchange steps, one run's Results): the stepping loop alone, the
+    best of seven runs (0.1 s each; another process's work only ever adds), of three with isolate: each FMU in
+    its worker process (--isolate)."""
+    runs = [api.run(build_dir=build_dir, isolate=isolate) for _ in range(3 if isolate else 7)]
     return min(r.loop_s for r in runs), len(runs[0].time) - 1, runs[0]
 
 

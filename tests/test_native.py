@@ -120,8 +120,10 @@ def test_an_fmu_that_asks_to_stop_stops_the_same_way(monkeypatch, stop_fmus, nam
 
 def test_an_integer_output_runs_in_python(monkeypatch, tmp_path):
     monkeypatch.setenv("HVSC_NATIVE", "1")
-    res = CoSimulation({"s": yardstick.build("Stop", tmp_path, HERE / "fmus_c")}).run(0.1, 0.5)
-    assert res.complete and not res.native
+    system = CoSimulation({"s": yardstick.build("Stop", tmp_path, HERE / "fmus_c")})
+    for _ in range(2):   # the second run, as the first, whatever the first left kept
+        res = system.run(0.1, 0.5)
+        assert res.complete and not res.native
 
 
 def test_runs_the_c_loop_does_not_take_run_in_python(monkeypatch, fmu_dir, faulty, tmp_path):

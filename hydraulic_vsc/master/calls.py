@@ -49,7 +49,7 @@ class PreparedCalls:
 
     def _stepper(self):
         from ctypes import byref, c_bool, c_double, c_void_p
-        component = c_void_p(self._slave.component)
+        component = c_void_p(self.component)
         do_step = typed.prepared(self._slave, f"fmi{3 if self.fmi3 else 2}DoStep", self.python)
         if not self.fmi3:
             def step2(t, h):

@@ -12,13 +12,13 @@ import os
 import platform
 import shutil
 import subprocess
-import tempfile
 import weakref
 from ctypes import POINTER, Structure, c_bool, c_double, c_int, c_long, c_size_t, c_void_p
 from pathlib import Path
 
 import numpy as np
 
+from . import unzip
 from .errors import Terminated
 
 SOURCE = Path(__file__).with_name("native.c")
@@ -45,7 +45,7 @@ _LIBRARY = {}   # "lib": (the library calling with Python's lock released, holdi
 
 def _cache():
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    for folder in (Path(base) / "hydraulic-vsc", Path(tempfile.gettempdir()) / f"hydraulic-vsc-{os.getuid()}"):
+    for folder in (Path(base) / "hydraulic-vsc", unzip.root()):   # the user's temporary folder of the master
         try:
             folder.mkdir(parents=True, exist_ok=True)
             if os.access(folder, os.W_OK):
@@ -110,27 +110,33 @@ def _array(kind, items):
     return (kind * max(len(items), 1))(*items)
 
 
+def _op(kind, fmu, function, instance, n=0, **arrays):
+    """An operation of native.c's plan on `fmu`; arrays: the ctypes arrays its pointer fields point to."""
+    return _Op(kind=kind, fmi3=fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance, n=n,
+               **{name: ctypes.cast(array, c_void_p) for name, array in arrays.items()})
+
+
 class Exchanges:
     """The C plan of a run's exchanges (the run: a stepping._Exchanges), made before the first; kept for the
     system's next runs while its instances and the plan's shape stay the same (a sweep's worker resets them)."""
 
-    def __init__(self, run, ports, visits, reading, library):
+    def __init__(self, run, ports, visits, reading, calls, library):
+        """calls: {id(port): (its set's real_call, its get's real_call)}, as exchanges() finds them."""
         self.keep = []
         system, index = run.system, run.index
         self.signals = []   # the functions of t, each filling its slot after the columns
         ops, self.handlers = [], []
         for p in visits:
             if p.write:
-                ops.append(self._set(run, p, system, index))
+                ops.append(self._set(run, p, system, index, calls[id(p)][0]))
             if p.feeds:
-                ops.append(self._get(run, p, False))
+                ops.append(self._get(p, False, calls[id(p)][1]))
         exchange = len(ops)
         for p in ports:
-            function, instance = p.fmu.step_call()
-            ops.append(_Op(kind=STEP, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance))
+            ops.append(_op(STEP, p.fmu, *p.fmu.step_call()))
             self.handlers.append(("step", p))
         for p in reading:
-            ops.append(self._get(run, p, True))
+            ops.append(self._get(p, True, calls[id(p)][1]))
         self.ops = (_Op * len(ops))(*ops)
         width = len(run.values)
         self.values = (c_double * (width + len(self.signals)))()
@@ -139,7 +145,7 @@ class Exchanges:
         self.where = (c_long * 3)()
         self.call = library[1] if all(p.fmu.python for p in ports) else library[0]
 
-    def _set(self, run, p, system, index):
+    def _set(self, run, p, system, index, call):
         columns, factor, offset, scaled = [], [], [], []
         for i in p.inputs:
             dest = run.columns[i]
@@ -152,25 +158,19 @@ class Exchanges:
             factor.append(f)
             offset.append(o)
             scaled.append(dest in system.scaling and dest not in system.signals)
-        function, instance, vrs, buffer = p.fmu.real_call(_names(run, p.inputs), "Set")
-        arrays = [_array(c_long, columns), _array(c_long, p.inputs), _array(c_double, factor),
-                  _array(c_double, offset), _array(c_bool, scaled), vrs, buffer]
+        function, instance, vrs, buffer = call
+        arrays = dict(vrs=vrs, buffer=buffer, columns=_array(c_long, columns), inputs=_array(c_long, p.inputs),
+                      factor=_array(c_double, factor), offset=_array(c_double, offset), scaled=_array(c_bool, scaled))
         self.keep.append(arrays)
         self.handlers.append(("set", p))
-        return _Op(kind=SET, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance,
-                   vrs=ctypes.cast(vrs, c_void_p), n=len(p.inputs), buffer=ctypes.cast(buffer, c_void_p),
-                   columns=ctypes.cast(arrays[0], c_void_p), inputs=ctypes.cast(arrays[1], c_void_p),
-                   factor=ctypes.cast(arrays[2], c_void_p), offset=ctypes.cast(arrays[3], c_void_p),
-                   scaled=ctypes.cast(arrays[4], c_void_p))
+        return _op(SET, p.fmu, function, instance, len(p.inputs), **arrays)
 
-    def _get(self, run, p, after):
-        function, instance, vrs, _ = p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get")
-        first = _array(c_long, [p.outputs.start])
-        self.keep.append((first, vrs))
+    def _get(self, p, after, call):
+        function, instance, vrs, _ = call
+        arrays = dict(vrs=vrs, columns=_array(c_long, [p.outputs.start]))
+        self.keep.append(arrays)
         self.handlers.append(("read" if after else "get", p))   # a read after the steps is at t + h
-        return _Op(kind=GET, fmi3=p.fmu.fmi3, function=ctypes.cast(function, c_void_p), instance=instance,
-                   vrs=ctypes.cast(vrs, c_void_p), n=p.outputs.stop - p.outputs.start,
-                   columns=ctypes.cast(first, c_void_p))
+        return _op(GET, p.fmu, function, instance, p.outputs.stop - p.outputs.start, **arrays)
 
     def run_to(self, run, k0, k1):
         """The run's exchange points k0 .. k1 - 1 (rows recorded, as stepping.py's loop records them); None, or
@@ -216,12 +216,9 @@ def call_costs(fmu, output, parameter, n=20000):
     set_f, _, set_vrs, buffer = fmu.real_call([parameter], "Set")
     step_f, _ = fmu.step_call()
     column = _array(c_long, [0])
-    ops = (_Op * 3)(_Op(kind=GET, fmi3=fmu.fmi3, function=ctypes.cast(get_f, c_void_p), instance=instance,
-                        vrs=ctypes.cast(get_vrs, c_void_p), n=1, columns=ctypes.cast(column, c_void_p)),
-                    _Op(kind=SET, fmi3=fmu.fmi3, function=ctypes.cast(set_f, c_void_p), instance=instance,
-                        vrs=ctypes.cast(set_vrs, c_void_p), n=1, buffer=ctypes.cast(buffer, c_void_p),
-                        columns=ctypes.cast(column, c_void_p), inputs=ctypes.cast(column, c_void_p)),
-                    _Op(kind=STEP, fmi3=fmu.fmi3, function=ctypes.cast(step_f, c_void_p), instance=instance))
+    ops = (_Op * 3)(_op(GET, fmu, get_f, instance, 1, vrs=get_vrs, columns=column),
+                    _op(SET, fmu, set_f, instance, 1, vrs=set_vrs, buffer=buffer, columns=column, inputs=column),
+                    _op(STEP, fmu, step_f, instance))
     plan = _Plan(ops=ops, exchange=3, values=values, width=1)
     call = lib[1] if fmu.python else lib[0]
     costs = {}
@@ -254,13 +251,11 @@ def exchanges(run, ports, visits, reading):
     kept = _PLANS.get(run.system)
     if kept is not None and kept[0] == shape:
         return kept[1]
-    for p in ports:
-        if p.write and p.fmu.real_call(_names(run, p.inputs), "Set") is None:
-            return None
-        if p.read and p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get") is None:
-            return None
-    lib = library()
-    if lib is None:
-        return None
-    _PLANS[run.system] = shape, Exchanges(run, ports, visits, reading, lib)
+    # each port's set and get as one call of Reals (typed.real_call; () where it makes none, None where it cannot)
+    calls = {id(p): (p.fmu.real_call(_names(run, p.inputs), "Set") if p.write else (),
+                     p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get") if p.read else ())
+             for p in ports}
+    lib = library() if None not in (call for pair in calls.values() for call in pair) else None
+    # what the C loop does not take is not looked at again at the system's next runs
+    _PLANS[run.system] = shape, lib and Exchanges(run, ports, visits, reading, calls, lib)
     return _PLANS[run.system][1]

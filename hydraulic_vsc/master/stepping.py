@@ -210,7 +210,7 @@ class _Exchanges:
         most = {v.description: 0 for v in visits if isinstance(v, loops.Loop)}
         fast = None if real_time or most or self.exact else native.exchanges(self, plan, visits, reading)
         self.native = fast is not None
-        one = self.python_exchange(plan, visits, reading, most, loop_tolerance, loop_passes)
+        one = None if fast else self.python_exchange(plan, visits, reading, most, loop_tolerance, loop_passes)
         for p in plan:
             if p.read:
                 values[p.outputs] = p.read()

@@ -99,9 +99,13 @@ def _load(path):
     return tuple(pair)
 
 
+def _off():
+    return os.environ.get("HVSC_NATIVE", "1") == "0"
+
+
 def status():
     """'compiled' or why the exchanges run in Python."""
-    if os.environ.get("HVSC_NATIVE", "1") == "0":
+    if _off():
         return "off (HVSC_NATIVE=0)"
     return "compiled" if library() else _LIBRARY["why"]
 
@@ -241,7 +245,7 @@ def exchanges(run, ports, visits, reading):
     """The run's Exchanges in C (its visits: ports, no algebraic loop), or None where stepping.py's loop runs
     it: HVSC_NATIVE=0, no compiled library, an FMU in a worker process (--isolate), or a variable exchanged
     that is not a Real (Float64) scalar."""
-    if os.environ.get("HVSC_NATIVE", "1") == "0" or not all(p.fmu.in_process for p in ports):
+    if _off() or not all(p.fmu.in_process for p in ports):
         return None
     # what the plan is made of besides the system's connections: its instances (a fresh one is elsewhere), the
     # order of the visits and reads (the coupling's)

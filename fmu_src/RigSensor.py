@@ -19,7 +19,7 @@ class RigSensor(Declared):
         self._sensor = self._sample = None
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                         setter=self._input_setter(name))
+                         setter=self.input_setter(name, "_sample"))
         for i, (name, unit, text) in enumerate(OUTPUTS):   # the property's call only when it must measure
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
                          getter=lambda i=i: (self._sample or self.sample)[i])
@@ -32,13 +32,6 @@ class RigSensor(Declared):
                 self.params.validate()
             except ValueError as e:
                 self.fail(f"invalid parameter: {e}")
-
-    def _input_setter(self, name):
-        """The setter of the input `name`: the value kept, the outputs to be measured anew (one call a value)."""
-        def set_input(value):
-            setattr(self, name, value)
-            self._sample = None
-        return set_input
 
     @property
     def sensor(self):

@@ -45,7 +45,7 @@ class VSCForceController(Declared):
         self.law = ForceController(self.params)   # the control law and its memory
         for name, unit, text in INPUTS:
             self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
-                         setter=self._input_setter(name))
+                         setter=self.input_setter(name, "_evaluated"))
         for name, unit, text in OUTPUTS:   # the command's fields, by index (a tuple's item is the quicker read)
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
                          getter=lambda i=Command._fields.index(name): (self._evaluated or self.evaluated)[0][i])
@@ -53,7 +53,7 @@ class VSCForceController(Declared):
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
         self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                     setter=self._input_setter("x"))
+                     setter=self.input_setter("x", "_evaluated"))
         for i, (name, unit, text) in enumerate(OBSERVED):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
                          getter=lambda i=i: (self._evaluated or self.evaluated)[1][i])
@@ -61,13 +61,6 @@ class VSCForceController(Declared):
 
     def _invalidate(self, name=None):
         self._evaluated = None
-
-    def _input_setter(self, name):
-        """The setter of the input `name`: the value kept, the outputs to be evaluated anew (one call a value)."""
-        def set_input(value):
-            setattr(self, name, value)
-            self._evaluated = None
-        return set_input
 
     @property
     def evaluated(self):

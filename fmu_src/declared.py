@@ -81,6 +81,14 @@ class Declared:
         if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
             (setter or (lambda value: setattr(self, name, value)))(kind(self._defaults[name]))
 
+    def input_setter(self, name, derived):
+        """The setter of the input `name`: the value kept and the attribute `derived`, what the wrapper made of
+        the inputs, dropped to be made anew (one call a value: it is called at every exchange step)."""
+        def set_input(value):
+            setattr(self, name, value)
+            setattr(self, derived, None)
+        return set_input
+
     def declare_parameters(self, table, on_change, tunable=(), skip=(), only=None):
         """Every field of a parameter dataclass instance `table` becomes a parameter (those in `only` if given,
         none in `skip`), fixed unless named in `tunable`; on_change(name) follows every set. A field that must

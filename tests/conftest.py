@@ -1,4 +1,5 @@
 import importlib.util
+from pathlib import Path
 
 import pytest
 
@@ -18,6 +19,13 @@ def c_plant(tmp_path_factory):
     """HydraulicPlantC.fmu, compiled from C: the actuator with other names and units."""
     from hydraulic_vsc import yardstick
     return yardstick.build("HydraulicPlantC", tmp_path_factory.mktemp("cfmu"))
+
+
+@pytest.fixture(scope="session")
+def faulty(tmp_path_factory):
+    """Faulty.fmu (tests/fmus_c/Faulty.c): a C FMU that fails on purpose, in the way its `mode` says."""
+    from hydraulic_vsc import yardstick
+    return yardstick.build("Faulty", tmp_path_factory.mktemp("faulty"), Path(__file__).parent / "fmus_c")
 
 
 @pytest.fixture(scope="session")

@@ -34,9 +34,11 @@ def assert_close(ours, theirs, name):
     assert np.abs(ours - theirs).max() <= 1e-12 * scale, (name, ours, theirs)
 
 
-def pythonfmu3_build(name, out):
+def pythonfmu3_build(name, out, sources=HERE / "fmus"):
+    """out/NAME.fmu built by pythonfmu3 from sources/NAME.py."""
     pytest.importorskip("pythonfmu3")
-    shutil.copy(HERE / "fmus" / f"{name}.py", out)
+    if Path(sources) != Path(out):
+        shutil.copy(Path(sources) / f"{name}.py", out)
     subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(out / f"{name}.py"), "-d", str(out)],
                    check=True, capture_output=True, cwd=out)
     return out / f"{name}.fmu"

@@ -1,6 +1,6 @@
 """FMUs that fail mid-run: Discard, Error and Fatal in the master's process and in worker processes
 (--isolate), a segfault that only isolation survives, a hang stopped by --timeout, a worker that dies
-with its master. The failing FMU is C (tests/fmus_c/Faulty.c), built here with gcc."""
+with its master. The failing FMU is C (tests/fmus_c/Faulty.c), built with gcc (conftest.py)."""
 import json
 import os
 import signal
@@ -12,15 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydraulic_vsc import api, yardstick
+from hydraulic_vsc import api
 from hydraulic_vsc.master import CoSimulation, RunFailed
-
-HERE = Path(__file__).parent
-
-
-@pytest.fixture(scope="module")
-def faulty(tmp_path_factory):
-    return yardstick.build("Faulty", tmp_path_factory.mktemp("faulty"), HERE / "fmus_c")
 
 
 def cli(*args, cwd, timeout=120, env=None):

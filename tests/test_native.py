@@ -2,8 +2,6 @@
 FMI calls with the same values, so every number, error message and stop must be the same, to the bit; and the
 runs the C loop does not take run in Python."""
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +9,7 @@ import pytest
 
 from hydraulic_vsc import api, yardstick
 from hydraulic_vsc.master import CoSimulation, RunFailed, native
+from test_fmi_standard import pythonfmu3_build
 
 HERE = Path(__file__).parent
 
@@ -75,11 +74,6 @@ def test_a_streamed_csv_is_the_same_file(monkeypatch, fmu_dir, tmp_path):
     assert files[0].read_bytes() == files[1].read_bytes()
 
 
-@pytest.fixture(scope="module")
-def faulty(tmp_path_factory):
-    return yardstick.build("Faulty", tmp_path_factory.mktemp("faulty"), HERE / "fmus_c")
-
-
 @pytest.mark.parametrize("mode", [1, 2, 3, 6])
 def test_a_failing_fmu_fails_the_same_way(monkeypatch, faulty, mode):
     """doStep returning discard, error and fatal at t = 0.05 s, and an output that is NaN from 0.06 s: the same
@@ -103,9 +97,7 @@ def stop_fmus(tmp_path_factory):
     script = (HERE / "fmus" / "Stop3.py").read_text().replace("Stop3", "StopReal3")
     count = next(line for line in script.splitlines() if '"count"' in line)
     (out / "StopReal3.py").write_text(script.replace(count + "\n", ""))
-    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(out / "StopReal3.py"), "-d", str(out)],
-                   check=True, capture_output=True, cwd=out)
-    return {"Stop": yardstick.build("Stop", out, out), "Stop3": out / "StopReal3.fmu"}
+    return {"Stop": yardstick.build("Stop", out, out), "Stop3": pythonfmu3_build("StopReal3", out, out)}
 
 
 @pytest.mark.parametrize("name,stop_at", [("Stop", 0.7), ("Stop", 0.75), ("Stop3", 0.7)])

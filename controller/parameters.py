@@ -54,8 +54,8 @@ class ControllerParameters:
     structure: int = _p(EQ22, "1", "control structure: 1 the paper's eq (22); 2 beyond the paper, an integral "
                         "sliding mode s = sigma + z on a stiffness-scaled, low-passed rate demand that keeps a "
                         "fraction lambda_v of eq (22)'s velocity term; 3 beyond the paper, structure 2 around a "
-                        "reference model of the step with the rate scale g set by an on-line estimate of the load stiffness k_e "
-                        "(README, docs/REPRODUCTION.md)", min=1, max=3)
+                        "reference model of the step with the rate scale g set by an on-line estimate of the load "
+                        "stiffness k_e (README, docs/REPRODUCTION.md)", min=1, max=3)
     K_s: float = _p(15.0, "1/s", "structure 2: gain on the integral sliding variable s, rate demand "
                     "-gamma(sigma) - K_s s", min=0.0)
     lambda_v: float = _p(0.2, "1", "structure 2: the fraction lambda of eq (22)'s velocity term kept "

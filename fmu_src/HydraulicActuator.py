@@ -1,5 +1,6 @@
 """Co-simulation wrapper of the actuator model (FMI 2.0 and 3.0): maps FMI variables to plant/, nothing more."""
 from ..plant import DEFAULT_TOLERANCE, DESCRIPTION, OUTPUTS, PlantParameters, kernel
+from .access import Entry
 from .declared import C, Declared, DefaultExperiment
 from .plant_slot import PlantSlot
 
@@ -25,9 +26,10 @@ class HydraulicActuator(PlantSlot, Declared):
         self.tolerance = DEFAULT_TOLERANCE
         self.declare("u", float, C.input, "valve command (spool travel x_sp = k_sp u)", unit="1", start=0.0,
                      setter=self._set_command)
-        for name, unit, text in OUTPUTS:   # the model's, built first if there is none (build_model)
+        values = self.output_values   # one object: the outputs read in one call are read with one fetch
+        for i, (name, unit, text) in enumerate(OUTPUTS):
             self.declare(name, float, C.output, text, unit=unit, depends=("u",) if name == "x_sp" else (),
-                         getter=lambda name=name: (self._model or self.build_model()).outputs[name])
+                         getter=Entry(values, i))
         self.declare_parameters(self.params, self._reset, tunable=TUNABLE)
         for name, unit, text in (("x0", "m", "initial piston position"),
                                  ("v0", "m/s", "initial piston velocity"),

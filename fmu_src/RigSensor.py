@@ -5,6 +5,7 @@ controller, the sample at t_k reaches the controller at t_k. All parameters but 
 scenario event can turn noise or quantisation on part-way through a run.
 """
 from ..plant.sensor import DESCRIPTION, INPUTS, OUTPUTS, Sensor, SensorParameters
+from .access import Entry, Slot
 from .declared import C, Declared, DefaultExperiment
 
 
@@ -15,14 +16,15 @@ class RigSensor(Declared):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.params = SensorParameters()
-        self.F = self.x = self.v = 0.0
+        self.inputs = [0.0, 0.0, 0.0]   # F, x, v: Sensor.measure's arguments
         self._sensor = self._sample = None
-        for name, unit, text in INPUTS:
+        for i, (name, unit, text) in enumerate(INPUTS):
             self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                         setter=self.input_setter(name, "_sample"))
-        for i, (name, unit, text) in enumerate(OUTPUTS):   # the property's call only when it must measure
+                         setter=Slot(self.inputs, i, self, "_sample"))
+        sample = self.sample   # one object: the outputs read in one call are read with one measurement
+        for i, (name, unit, text) in enumerate(OUTPUTS):
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
-                         getter=lambda i=i: (self._sample or self.sample)[i])
+                         getter=Entry(sample, i))
         self.declare_parameters(self.params, self._invalidate, tunable=("noise_F", "q_F", "noise_v", "q_x", "v_from_x"))
 
     def _invalidate(self, name=None):
@@ -42,16 +44,17 @@ class RigSensor(Declared):
                 self.fail(f"invalid parameter: {e}")
         return self._sensor
 
-    @property
     def sample(self):
+        """(F_m, x_m, v_m) of the current inputs, measured once until an input or a parameter changes."""
         if self._sample is None:
-            self._sample = self.sensor.measure(self.F, self.x, self.v)
+            self._sample = self.sensor.measure(*self.inputs)
         return self._sample
 
     def exit_initialization_mode(self):
         self._sensor = self._sample = None   # parameters set in initialization mode, the seed among them
 
     def do_step(self, current_time, step_size):
-        self.sensor.advance(self.x, step_size)
+        _, x, _ = self.inputs   # F, x, v
+        self.sensor.advance(x, step_size)
         self._sample = None
         return True

@@ -4,6 +4,7 @@ The outputs are functions of the current inputs (direct feedthrough, declared in
 the master samples the measurements at t_k and the command u_k is held over [t_k, t_k + h).
 """
 from ..controller import Command, ControllerParameters, ForceController
+from .access import Entry, Slot
 from .declared import C, Declared, DefaultExperiment
 
 INPUTS = (("F", "N", "measured hydraulic force"),
@@ -39,38 +40,37 @@ class VSCForceController(Declared):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.params = ControllerParameters()
-        self.F = self.F_d = self.v = self.x = 0.0
-        self.p_i = self.p_o = 0.5 * (self.params.p_s + self.params.p_e)
+        half = 0.5 * (self.params.p_s + self.params.p_e)
+        self.inputs = [0.0, 0.0, 0.0, half, half, 0.0]   # F, F_d, v, p_i, p_o, x: law.advance's after h
         self._evaluated = None
         self.law = ForceController(self.params)   # the control law and its memory
-        for name, unit, text in INPUTS:
-            self.declare(name, float, C.input, text, unit=unit, start=getattr(self, name),
-                         setter=self.input_setter(name, "_evaluated"))
-        for name, unit, text in OUTPUTS:   # the command's fields, by index (a tuple's item is the quicker read)
+        for i, (name, unit, text) in enumerate(INPUTS):
+            self.declare(name, float, C.input, text, unit=unit, start=self.inputs[i],
+                         setter=Slot(self.inputs, i, self, "_evaluated"))
+        evaluated = self.evaluated   # one object: the outputs read in one call are read with one evaluation
+        for name, unit, text in OUTPUTS:
             self.declare(name, float, C.output, text, unit=unit, depends=[n for n, _, _ in INPUTS],
-                         getter=lambda i=Command._fields.index(name): (self._evaluated or self.evaluated)[0][i])
+                         getter=Entry(evaluated, Command._fields.index(name)))
         self.declare_parameters(self.params, self._invalidate, skip=LATER)
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
-        self.declare(name, float, C.input, text, unit=unit, start=0.0,
-                     setter=self.input_setter("x", "_evaluated"))
-        for i, (name, unit, text) in enumerate(OBSERVED):
+        self.declare(name, float, C.input, text, unit=unit, start=self.inputs[5],
+                     setter=Slot(self.inputs, 5, self, "_evaluated"))
+        for i, (name, unit, text) in enumerate(OBSERVED, start=len(Command._fields)):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
-                         getter=lambda i=i: (self._evaluated or self.evaluated)[1][i])
+                         getter=Entry(evaluated, i))
         self.declare_parameters(self.params, self._invalidate, only=LATER)
 
     def _invalidate(self, name=None):
         self._evaluated = None
 
-    @property
     def evaluated(self):
-        """(the command, the observed values) of the current inputs, cached until an input, a parameter or the
-        law's memory changes, so that the outputs read at a step evaluate the law once; reading them changes no
-        memory (do_step's law.advance is what does). The getters read self._evaluated first: the property's call
-        is paid only when it must evaluate."""
+        """The command's fields (Command), then the observed values (OBSERVED), of the current inputs: made
+        once until an input, a parameter or the law's memory changes, so that the outputs read at a step
+        evaluate the law once; reading them changes no memory (do_step's law.advance is what does)."""
         if self._evaluated is None:
-            self._evaluated = (self.law.command(self.F, self.F_d, self.v, self.p_i, self.p_o),
-                               self.law.observed(self.F, self.F_d, self.x))
+            F, F_d, v, p_i, p_o, x = self.inputs
+            self._evaluated = (*self.law.command(F, F_d, v, p_i, p_o), *self.law.observed(F, F_d, x))
         return self._evaluated
 
     def exit_initialization_mode(self):
@@ -82,6 +82,6 @@ class VSCForceController(Declared):
 
     def do_step(self, current_time, step_size):
         # the law's memory takes in the sample at current_time; the next command depends on it (T_lead, structures 2, 3)
-        self.law.advance(step_size, self.F, self.F_d, self.v, self.p_i, self.p_o, self.x)
+        self.law.advance(step_size, *self.inputs)
         self._evaluated = None
         return True

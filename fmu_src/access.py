@@ -7,7 +7,46 @@ what a call costs in Python, several times a step. These keep what pythonfmu's d
 its getter and float(), set through its setter as it comes; a value reference of another type raises their
 TypeError, an unknown one KeyError, at that reference, after the values before it. The getters and setters
 are read once, when the variable is registered (the wrappers never change them later).
+
+A master asks for the same few sets of variables at every step. The call of a set of two or more is made
+once and kept (by its value references): where every variable of the set is an Entry of one sequence (outputs,
+which the sequence holds as floats) or a Slot of one list (inputs), it reads or writes them all at once,
+without a Python call per value. A call of one value goes to its getter or setter straight away.
 """
+from operator import itemgetter
+
+from .guard import keep
+
+KEPT = 64   # the sets of value references whose calls a slave keeps (a host asks for a few, each many times)
+
+
+class Entry:
+    """The getter of an output held as item `index` of the sequence of floats fetch() returns (the same
+    `fetch` object for every output of that sequence)."""
+    __slots__ = ("fetch", "index")
+
+    def __init__(self, fetch, index):
+        self.fetch, self.index = fetch, index
+
+    def __call__(self):
+        return self.fetch()[self.index]
+
+
+class Slot:
+    """The setter of an input held as item `index` of the list `store` (get, its getter); a set drops the
+    attribute `derived` of `owner` (what the wrapper made of the inputs), to be made anew."""
+    __slots__ = ("store", "index", "owner", "derived")
+
+    def __init__(self, store, index, owner, derived):
+        self.store, self.index, self.owner, self.derived = store, index, owner, derived
+
+    def __call__(self, value):
+        self.store[self.index] = value
+        setattr(self.owner, self.derived, None)
+
+    def get(self):
+        """The input's value (its getter)."""
+        return self.store[self.index]
 
 
 def refusal(vr, type_name):
@@ -19,13 +58,67 @@ def refusal(vr, type_name):
     return refuse
 
 
+def _alike(calls, kind, keys):
+    """The first of calls if every one is a `kind` whose attributes `keys` are the same objects as the first's
+    (one sequence, one store), else None."""
+    first = calls[0] if calls else None
+    if first.__class__ is not kind:
+        return None
+    for call in calls:
+        if call.__class__ is not kind or any(getattr(call, k) is not getattr(first, k) for k in keys):
+            return None
+    return first
+
+
+def _read_entries(fetch, indices):
+    """A read of the items `indices` (two or more) of fetch()'s sequence, with one fetch."""
+    pick = itemgetter(*indices)
+    return lambda: list(pick(fetch()))
+
+
+def _write_slots(first, indices):
+    """A write of the items `indices` of first's store (all Slots of one store, owner and derived)."""
+    store, owner, derived, n = first.store, first.owner, first.derived, len(indices)
+    start = indices[0]
+    contiguous = indices == list(range(start, start + n))
+
+    def write(values):
+        if contiguous and len(values) == n:
+            store[start:start + n] = values
+        else:
+            for i, value in zip(indices, values):
+                store[i] = value
+        setattr(owner, derived, None)
+    return write
+
+
+def _read_each(getters):
+    """A read of one value per getter, each through its getter and float()."""
+    def read():
+        values = []
+        for getter in getters:   # a loop, not a list comprehension: on CPython 3.11 that is a function made and called
+            values.append(float(getter()))
+        return values
+    return read
+
+
+def _write_each(setters):
+    """A write of one value per setter, through it."""
+    def write(values):
+        for setter, value in zip(setters, values):
+            setter(value)
+    return write
+
+
 class FloatTables:
     """Mixed in between an edition and pythonfmu's slave class; the edition names its floating-point variable
-    class (FLOAT, FLOAT_NAME) and makes get_floats and set_floats its FMI calls."""
+    class (FLOAT, FLOAT_NAME) and makes get_floats and set_floats its FMI calls. They guard themselves (the
+    guard's survive_fatal, inline: they are called several times a step, and a wrapper's call is a frame)."""
     FLOAT = FLOAT_NAME = None
 
     def __init__(self, **kwargs):
         self._getters, self._setters = {}, {}   # value reference -> getter, setter (or a refusal)
+        self._reads, self._writes = {}, {}      # tuple of value references -> the call made for them
         super().__init__(**kwargs)
 
     def register_variable(self, var, *args, **kwargs):
@@ -40,14 +133,56 @@ class FloatTables:
 
     def get_floats(self, vrs):
         """The values of the floating-point variables vrs (the edition's get_real or get_float64)."""
-        getters = self._getters
-        values = []
-        for vr in vrs:   # a loop, not a list comprehension: on CPython 3.11 that is a function made and called
-            values.append(float(getters[vr]()))
-        return values
+        try:
+            if len(vrs) == 1:   # one value: its getter, with no set of references to look up
+                return [float(self._getters[vrs[0]]())]
+            key = tuple(vrs)
+            read = self._reads.get(key) or self._reader(key)
+            return read()
+        except BaseException as e:
+            keep(self, e)
+            raise
+
+    def _reader(self, key):
+        getters = [self._getters.get(vr) for vr in key]
+        first = _alike(getters, Entry, ("fetch",))
+        if first is not None:
+            read = _read_entries(first.fetch, [g.index for g in getters])
+        elif None in getters:   # a reference the slave does not have: KeyError there, at each call
+            return lambda: [float(self._getters[vr]()) for vr in key]
+        else:
+            read = _read_each(getters)
+        if len(self._reads) < KEPT:
+            self._reads[key] = read
+        return read
 
     def set_floats(self, vrs, values):
         """Set the floating-point variables vrs to values (the edition's set_real or set_float64)."""
+        try:
+            if len(vrs) == 1 == len(values):
+                self._setters[vrs[0]](values[0])
+                return
+            key = tuple(vrs)
+            write = self._writes.get(key) or self._writer(key)
+            write(values)
+        except BaseException as e:
+            keep(self, e)
+            raise
+
+    def _writer(self, key):
+        setters = [self._setters.get(vr) for vr in key]
+        first = _alike(setters, Slot, ("store", "owner", "derived"))
+        if first is not None:
+            write = _write_slots(first, [s.index for s in setters])
+        elif None in setters:   # as above
+            return lambda values: self._write_each(key, values)
+        else:
+            write = _write_each(setters)
+        if len(self._writes) < KEPT:
+            self._writes[key] = write
+        return write
+
+    def _write_each(self, vrs, values):
         setters = self._setters
         for vr, value in zip(vrs, values):
             setters[vr](value)

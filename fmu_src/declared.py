@@ -13,6 +13,7 @@ from dataclasses import fields
 from typing import NamedTuple, Optional
 
 from ..hvsc_spec.bounds import strict_bounds
+from .access import Slot
 
 
 class C:
@@ -68,6 +69,8 @@ class Declared:
     def declare(self, name, kind, causality, description, unit=None, min=None, max=None,
                 depends=(), getter=None, setter=None, start=None, tunable=False):
         """Register one variable. Outputs are 'calculated'; a tunable parameter may be set between steps."""
+        if getter is None and isinstance(setter, Slot):   # an input held in a list reads from there too
+            getter = setter.get
         causality = getattr(causality, "name", causality)
         if causality == C.parameter:
             variability, initial = ("tunable" if tunable else "fixed"), "exact"
@@ -80,14 +83,6 @@ class Declared:
         self._register(declaration, getter, setter, start)
         if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
             (setter or (lambda value: setattr(self, name, value)))(kind(self._defaults[name]))
-
-    def input_setter(self, name, derived):
-        """The setter of the input `name`: the value kept and the attribute `derived`, what the wrapper made of
-        the inputs, dropped to be made anew (one call a value: it is called at every exchange step)."""
-        def set_input(value):
-            setattr(self, name, value)
-            setattr(self, derived, None)
-        return set_input
 
     def declare_parameters(self, table, on_change, tunable=(), skip=(), only=None):
         """Every field of a parameter dataclass instance `table` becomes a parameter (those in `only` if given,

@@ -15,9 +15,10 @@ _VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi2Variabil
 _TYPES = {float: Real, int: Integer, bool: Boolean}
 
 # The methods pythonfmu's binary calls; an exception escaping any of them becomes fmi2Fatal.
+# (get_real and set_real are access.py's, which guard themselves.)
 CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
-             "terminate", "get_real", "get_integer", "get_boolean", "get_string",
-             "set_real", "set_integer", "set_boolean", "set_string")
+             "terminate", "get_integer", "get_boolean", "get_string",
+             "set_integer", "set_boolean", "set_string")
 
 
 class Edition(FloatTables):

@@ -17,9 +17,10 @@ _VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi3Variabil
 _TYPES = {float: Float64, int: Int32, bool: Boolean}
 
 # The methods pythonfmu3's binary calls; an exception escaping any of them becomes fmi3Fatal.
+# (get_float64 and set_float64 are access.py's, which guard themselves.)
 CALLBACKS = ("enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
-             "get_float64", "get_int32", "get_boolean", "get_string",
-             "set_float64", "set_int32", "set_boolean", "set_string")
+             "get_int32", "get_boolean", "get_string",
+             "set_int32", "set_boolean", "set_string")
 
 
 class Edition(FloatTables):

@@ -12,7 +12,8 @@ import functools
 import inspect
 
 
-def _keep(slave, error):
+def keep(slave, error):
+    """Take the extra references of the module's docstring, once per exception."""
     if not getattr(error, "_hvsc_kept", False):  # nested guarded calls take the references once
         for obj in (slave, type(slave), slave.log_queue):
             ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
@@ -30,21 +31,21 @@ def survive_fatal(method):
             try:
                 return method(self, a)
             except BaseException as e:
-                _keep(self, e)
+                keep(self, e)
                 raise
     elif fixed and code.co_argcount == 3:
         def guarded(self, a, b):
             try:
                 return method(self, a, b)
             except BaseException as e:
-                _keep(self, e)
+                keep(self, e)
                 raise
     else:
         def guarded(self, *args):
             try:
                 return method(self, *args)
             except BaseException as e:
-                _keep(self, e)
+                keep(self, e)
                 raise
     return functools.wraps(method)(guarded)
 

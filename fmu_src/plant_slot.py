@@ -50,6 +50,10 @@ class PlantSlot:
             self._model.set_command(self.u)
         return self._model
 
+    def output_values(self):
+        """The model's outputs (F, x, v, p_i, p_o, x_sp), the model built first if there is none."""
+        return (self._model or self.build_model()).values
+
     def advance(self, current_time, step_size):
         """Advance the model over the step; a message if the state blew up, else None."""
         try:

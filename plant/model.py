@@ -12,13 +12,14 @@ from .integrator import DormandPrince, System
 from .parameters import PlantParameters
 
 DESCRIPTION = "Electro-hydraulic actuator (valve, two chambers, piston, spring load), eqs (1)-(6) and Table 1"
-# The outputs of HydraulicActuator.outputs: name, unit, description (the FMUs declare them from here).
+# The outputs of HydraulicActuator.values, in order: name, unit, description (the FMUs declare them from here).
 OUTPUTS = (("F", "N", "net hydraulic force on the piston, A_i p_i - A_o p_o"),
            ("x", "m", "piston position"),
            ("v", "m/s", "piston velocity"),
            ("p_i", "Pa", "inlet chamber pressure"),
            ("p_o", "Pa", "outlet chamber pressure"),
            ("x_sp", "m", "servo valve spool displacement"))
+NAMES = tuple(name for name, _, _ in OUTPUTS)   # the keys of HydraulicActuator.outputs
 DEFAULT_TOLERANCE = 1e-6  # integrator rtol: 2.4e-5 of each output's range at 3 ms measured, tests hold < 1e-3
 
 
@@ -167,8 +168,12 @@ class HydraulicActuator:
         self.y = self._solver.integrate(self._rhs, self.y, h)
         self._update_outputs()
 
+    @property
+    def outputs(self) -> dict:
+        """{name: value} of the outputs (OUTPUTS) of the current state."""
+        return dict(zip(NAMES, self.values))
+
     def _update_outputs(self):
-        # outputs: F [N], x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m] of the current state. Made once
-        # per state change, because an FMU reads them one by one, several per exchange step.
-        x, v, p_i, p_o, x_sp = self.y
-        self.outputs = dict(F=force(self.params, p_i, p_o), x=x, v=v, p_i=p_i, p_o=p_o, x_sp=x_sp)
+        # values: F [N], x [m], v [m/s], p_i [Pa], p_o [Pa], x_sp [m] (OUTPUTS' order) of the current state.
+        # Made once per state change, because an FMU reads them several times an exchange step.
+        self.values = (force(self.params, self.y[2], self.y[3]), *self.y)

@@ -71,3 +71,47 @@ def test_a_reference_of_another_type_or_of_none_is_refused(editions, model, call
                 fmu.call(SET[fmu.fmi3], vrs, [0.25, 1.0])
     finally:
         fmu.free()
+
+
+@pytest.mark.parametrize("model", ["VSCForceController", "VSCForceController3", "RigSensor", "RigSensor3"])
+def test_a_set_made_at_once_reads_as_one_made_value_by_value(editions, model):
+    """Two instances: one is set all its inputs in one call (in order, then shuffled) and read all its outputs
+    in one call, the other set and read one value a call; after every set both read the same outputs, to the
+    bit, and different ones from before the set (the outputs are made anew from the new inputs)."""
+    if model not in editions:
+        pytest.skip("no pythonfmu3")
+    whole, single = (opened(editions[model], f"{how}-{model}") for how in ("whole", "single"))
+    rng = random.Random(11)
+    try:
+        get, put = GET[whole.fmi3], SET[whole.fmi3]
+        ins = whole.names("input")
+        outs = whole.names("output")
+        before = None
+        for k in range(12):
+            names = ins if k % 2 == 0 else rng.sample(ins, len(ins))
+            values = [rng.uniform(0.2, 1.0) * 10.0 ** rng.randint(-3, 7) for _ in names]
+            whole.call(put, refs(whole, names), values)
+            for name, value in zip(names, values):
+                single.call(put, refs(single, [name]), [value])
+            got = whole.call(get, refs(whole, outs))
+            assert got == [single.call(get, refs(single, [n]))[0] for n in outs], k
+            assert got != before, k
+            before = got
+    finally:
+        whole.free()
+        single.free()
+
+
+def test_more_sets_of_references_than_are_kept_read_right(editions):
+    """A host asking for more sets of variables than a slave keeps the calls of: every set still reads what
+    its variables read one at a time."""
+    fmu = opened(editions["HydraulicActuator"], "many-sets")
+    try:
+        outs = fmu.names("output")
+        rng = random.Random(3)
+        for k in range(3 * 64):
+            names = rng.sample(outs, rng.randint(2, len(outs)))
+            assert fmu.call("getReal", refs(fmu, names)) == [fmu.call("getReal", refs(fmu, [n]))[0]
+                                                             for n in names], k
+    finally:
+        fmu.free()

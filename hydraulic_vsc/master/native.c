@@ -3,10 +3,10 @@
  *
  * A plan is a list of operations over one array of doubles, `values`: the exchange's columns, then one slot per
  * signal, which the caller fills for each exchange point (signals are Python functions of t). An exchange point
- * k runs the plan's exchange operations (set an FMU's driven inputs, read its outputs again), records the row,
- * then, unless k is the last, the steps and the reads after them. It stops at the first call whose status is
- * worse than warning, the first value read that is not finite and the first FMI 3.0 doStep asking to end or
- * returning early, and says where: the caller, in Python, does what stepping.py does then.
+ * k runs the plan's exchange operations (set an FMU's driven inputs, read again the outputs the plan names),
+ * records the row, then, unless k is the last, the steps and the reads after them. It stops at the first call
+ * whose status is worse than warning, the first value read that is not finite and the first FMI 3.0 doStep
+ * asking to end or returning early, and says where: the caller, in Python, does what stepping.py does then.
  *
  * Compiled with -ffp-contract=off: a scaled connection's factor * x + offset rounds as Python's does. */
 #include <math.h>
@@ -32,8 +32,8 @@ typedef struct {
     void *instance;
     const unsigned *vrs;
     size_t n;
-    double *buffer;        /* SET: the values set */
-    const long *columns;   /* SET: each value's source column; GET: first column read into (columns[0]) */
+    double *buffer;        /* SET: the values set; GET: the values read */
+    const long *columns;   /* SET: each value's source column; GET: each value's column */
     const long *inputs;    /* SET: the column of each input, which records what was set */
     const double *factor;  /* SET: NULL, or each value's factor and offset (a scaled connection) */
     const double *offset;
@@ -65,15 +65,14 @@ static int run_op(op_t *op, double *values, double t, double h, long *status) {
         if (s > WARNING) break;
         for (size_t i = 0; i < op->n; i++) values[op->inputs[i]] = op->buffer[i];
         return DONE;
-    case GET: {
-        double *out = values + op->columns[0];
-        s = op->fmi3 ? ((get3_t)op->function)(op->instance, op->vrs, op->n, out, op->n)
-                     : ((get2_t)op->function)(op->instance, op->vrs, op->n, out);
+    case GET:
+        s = op->fmi3 ? ((get3_t)op->function)(op->instance, op->vrs, op->n, op->buffer, op->n)
+                     : ((get2_t)op->function)(op->instance, op->vrs, op->n, op->buffer);
         if (s > WARNING) break;
+        for (size_t i = 0; i < op->n; i++) values[op->columns[i]] = op->buffer[i];
         for (size_t i = 0; i < op->n; i++)
-            if (!isfinite(out[i])) return NOT_FINITE;
+            if (!isfinite(op->buffer[i])) return NOT_FINITE;
         return DONE;
-    }
     case STEP:
         if (op->fmi3) {
             s = ((step3_t)op->function)(op->instance, t, h, true, &op->flags[0], &op->flags[1], &op->flags[2],

@@ -124,8 +124,10 @@ class Exchanges:
     """The C plan of a run's exchanges (the run: a stepping._Exchanges), made before the first; kept for the
     system's next runs while its instances and the plan's shape stay the same (a sweep's worker resets them)."""
 
-    def __init__(self, run, ports, visits, reading, calls, library):
-        """calls: {id(port): (its set's real_call, its get's real_call)}, as exchanges() finds them."""
+    def __init__(self, run, ports, visits, reading, again, calls, library):
+        """again: {id(port): the output columns its visit reads again}, as stepping's schedule gives it; calls:
+        {id(port): (its set's real_call, its get's real_call, its visit's get's real_call)}, as exchanges() finds
+        them."""
         self.keep = []
         system, index = run.system, run.index
         self.signals = []   # the functions of t, each filling its slot after the columns
@@ -133,14 +135,14 @@ class Exchanges:
         for p in visits:
             if p.write:
                 ops.append(self._set(run, p, system, index, calls[id(p)][0]))
-            if p.feeds:
-                ops.append(self._get(p, False, calls[id(p)][1]))
+            if id(p) in again:
+                ops.append(self._get(p, "get", again[id(p)], calls[id(p)][2]))
         exchange = len(ops)
         for p in ports:
             ops.append(_op(STEP, p.fmu, *p.fmu.step_call()))
-            self.handlers.append(("step", p))
+            self.handlers.append(("step", p, None))
         for p in reading:
-            ops.append(self._get(p, True, calls[id(p)][1]))
+            ops.append(self._get(p, "read", list(range(p.outputs.start, p.outputs.stop)), calls[id(p)][1]))
         self.ops = (_Op * len(ops))(*ops)
         width = len(run.values)
         self.values = (c_double * (width + len(self.signals)))()
@@ -166,15 +168,16 @@ class Exchanges:
         arrays = dict(vrs=vrs, buffer=buffer, columns=_array(c_long, columns), inputs=_array(c_long, p.inputs),
                       factor=_array(c_double, factor), offset=_array(c_double, offset), scaled=_array(c_bool, scaled))
         self.keep.append(arrays)
-        self.handlers.append(("set", p))
+        self.handlers.append(("set", p, None))
         return _op(SET, p.fmu, function, instance, len(p.inputs), **arrays)
 
-    def _get(self, p, after, call):
-        function, instance, vrs, _ = call
-        arrays = dict(vrs=vrs, columns=_array(c_long, [p.outputs.start]))
+    def _get(self, p, kind, columns, call):
+        """kind: "get" at the visit, "read" after the steps (at t + h); columns: the column each value goes to."""
+        function, instance, vrs, buffer = call
+        arrays = dict(vrs=vrs, buffer=buffer, columns=_array(c_long, columns))
         self.keep.append(arrays)
-        self.handlers.append(("read" if after else "get", p))   # a read after the steps is at t + h
-        return _op(GET, p.fmu, function, instance, p.outputs.stop - p.outputs.start, **arrays)
+        self.handlers.append((kind, p, columns))
+        return _op(GET, p.fmu, function, instance, len(columns), **arrays)
 
     def run_to(self, run, k0, k1):
         """The run's exchange points k0 .. k1 - 1 (rows recorded, as stepping.py's loop records them); None, or
@@ -192,11 +195,11 @@ class Exchanges:
             run.recorded = min(k1, run.n + 1)
             return None
         k, i, status = self.where
-        kind, p = self.handlers[i]
+        kind, p, columns = self.handlers[i]
         run.recorded = k if i < self.plan.exchange else k + 1
         t = t0 + k * h
         if got == NOT_FINITE:
-            run.not_finite(p.outputs, t + h if kind == "read" else t)
+            run.not_finite(columns, t + h if kind == "read" else t)
         if kind == "step":
             op = self.ops[i]
             try:
@@ -216,11 +219,11 @@ def call_costs(fmu, output, parameter, n=20000):
     if lib is None:
         return None
     values = (c_double * 1)()
-    get_f, instance, get_vrs, _ = fmu.real_call([output], "Get")
+    get_f, instance, get_vrs, got = fmu.real_call([output], "Get")
     set_f, _, set_vrs, buffer = fmu.real_call([parameter], "Set")
     step_f, _ = fmu.step_call()
     column = _array(c_long, [0])
-    ops = (_Op * 3)(_op(GET, fmu, get_f, instance, 1, vrs=get_vrs, columns=column),
+    ops = (_Op * 3)(_op(GET, fmu, get_f, instance, 1, vrs=get_vrs, buffer=got, columns=column),
                     _op(SET, fmu, set_f, instance, 1, vrs=set_vrs, buffer=buffer, columns=column, inputs=column),
                     _op(STEP, fmu, step_f, instance))
     plan = _Plan(ops=ops, exchange=3, values=values, width=1)
@@ -236,12 +239,7 @@ def call_costs(fmu, output, parameter, n=20000):
     return costs
 
 
-def _names(run, columns):
-    """The FMU's own names of the run's columns (instance.variable) `columns`."""
-    return [run.columns[i].split(".", 1)[1] for i in columns]
-
-
-def exchanges(run, ports, visits, reading):
+def exchanges(run, ports, visits, reading, again):
     """The run's Exchanges in C (its visits: ports, no algebraic loop), or None where stepping.py's loop runs
     it: HVSC_NATIVE=0, no compiled library, an FMU in a worker process (--isolate), or a variable exchanged
     that is not a Real (Float64) scalar."""
@@ -250,16 +248,18 @@ def exchanges(run, ports, visits, reading):
     # what the plan is made of besides the system's connections: its instances (a fresh one is elsewhere), the
     # order of the visits and reads (the coupling's)
     position = {id(p): i for i, p in enumerate(ports)}
-    shape = (tuple((id(p.fmu), p.fmu.component, p.feeds) for p in ports), tuple(position[id(v)] for v in visits),
-             tuple(position[id(p)] for p in reading))
+    shape = (tuple((id(p.fmu), p.fmu.component, p.feeds, tuple(again.get(id(p), ()))) for p in ports),
+             tuple(position[id(v)] for v in visits), tuple(position[id(p)] for p in reading))
     kept = _PLANS.get(run.system)
     if kept is not None and kept[0] == shape:
         return kept[1]
-    # each port's set and get as one call of Reals (typed.real_call; () where it makes none, None where it cannot)
-    calls = {id(p): (p.fmu.real_call(_names(run, p.inputs), "Set") if p.write else (),
-                     p.fmu.real_call(_names(run, range(p.outputs.start, p.outputs.stop)), "Get") if p.read else ())
+    # each port's set, get and visit's get as one call of Reals (typed.real_call; () where it makes none, None
+    # where it cannot)
+    calls = {id(p): (p.fmu.real_call(run.names(p.inputs), "Set") if p.write else (),
+                     p.fmu.real_call(run.names(range(p.outputs.start, p.outputs.stop)), "Get") if p.read else (),
+                     p.fmu.real_call(run.names(again[id(p)]), "Get") if id(p) in again else ())
              for p in ports}
     lib = library() if None not in (call for pair in calls.values() for call in pair) else None
     # what the C loop does not take is not looked at again at the system's next runs
-    _PLANS[run.system] = shape, lib and Exchanges(run, ports, visits, reading, calls, lib)
+    _PLANS[run.system] = shape, lib and Exchanges(run, ports, visits, reading, again, calls, lib)
     return _PLANS[run.system][1]

@@ -29,6 +29,7 @@ class _Port(NamedTuple):
     outputs: slice      # the FMU's output columns, or None
     read: Callable      # reads the outputs, or None
     feeds: bool         # gauss-seidel: some output depends directly on inputs, read it again after setting them
+    fed: list           # the column indices of the outputs that depend directly on a driven input
     step: Callable      # doStep(t, h)
     fmu: object         # the FMU (master.fmu), for master.native
 
@@ -106,22 +107,42 @@ class _Exchanges:
                                    if f"{inst}.{x}" not in self.index],
                        stopped=self.stopped, native=self.native)
 
-    def fetcher(self, p):
-        """fetch(t): the port's outputs read into the values, made once; CosimError if one is not finite."""
-        values, outputs, get = self.values, p.outputs, p.read
+    def fetcher(self, p, columns=None):
+        """fetch(t): the port's outputs (those of the column indices `columns`, a list in the port's order, if
+        given) read into the values, made once; CosimError if one is not finite."""
+        values = self.values
+        if columns is None or columns == list(range(p.outputs.start, p.outputs.stop)):
+            outputs, get = p.outputs, p.read
+        else:
+            get = p.fmu.reader(self.names(columns))
+            together = columns == list(range(columns[0], columns[-1] + 1))
+            outputs = slice(columns[0], columns[-1] + 1) if together else columns
+        if outputs.__class__ is slice:
+            def fetch(t):
+                got = get()
+                values[outputs] = got
+                if not math.isfinite(sum(got)):
+                    self.not_finite(outputs, t)
+            return fetch
 
-        def fetch(t):
+        def fetch_apart(t):   # columns with others between them
             got = get()
-            values[outputs] = got
+            for i, v in zip(outputs, got):
+                values[i] = v
             if not math.isfinite(sum(got)):
                 self.not_finite(outputs, t)
-        return fetch
+        return fetch_apart
+
+    def names(self, columns):
+        """The FMU's own names of the columns (instance.variable) of the indices `columns`."""
+        return [self.columns[i].split(".", 1)[1] for i in columns]
 
     def not_finite(self, outputs, t):
-        """CosimError naming the first of the columns `outputs` (a slice) whose value is not finite, if any."""
-        for c, v in zip(self.columns[outputs], self.values[outputs]):
-            if not math.isfinite(v):
-                raise CosimError(f"{c} is {v} at t = {t:.6g} s")
+        """CosimError naming the first of the columns `outputs` (a slice, or a list of indices) whose value is
+        not finite, if any."""
+        for i in (range(outputs.start, outputs.stop) if outputs.__class__ is slice else outputs):
+            if not math.isfinite(self.values[i]):
+                raise CosimError(f"{self.columns[i]} is {self.values[i]} at t = {t:.6g} s")
 
     def read(self, p, t):
         self.fetchers[id(p)](t)
@@ -164,7 +185,8 @@ class _Exchanges:
         self.flush()
 
     def schedule(self, plan, stages):
-        """(the visits of an exchange: ports and loops.Loops, the ports to read after doStep)."""
+        """(the visits of an exchange: ports and loops.Loops, the ports to read after doStep, {id(port): the
+        output columns its visit reads again} for the ports whose visit reads)."""
         by_instance = dict(zip(self.order, plan))
         # jacobi's stages are the FMUs as listed, without loops: every output is a step old
         visits = [loops.make(s, [by_instance[m] for m in s.members], self.index, self.system) if s.loop else
@@ -174,12 +196,17 @@ class _Exchanges:
         in_loop = {id(p) for v in visits if isinstance(v, loops.Loop) for p in v.ports}
         reading = [p for p, later in zip(plan, self.system.users_later(self.order))
                    if p.read and not (p.feeds and later and id(p) not in in_loop)]
-        return visits, reading
+        # a port read after doStep anyway reads at its visit only the outputs that depend on the inputs just set:
+        # the others, by the FMU's ModelStructure, cannot change when those are set
+        after = {id(p) for p in reading} - in_loop
+        again = {id(p): p.fed if id(p) in after else list(range(p.outputs.start, p.outputs.stop))
+                 for p in visits if p.__class__ is _Port and p.feeds}
+        return visits, reading, {i: columns for i, columns in again.items() if columns}
 
-    def visitor(self, visit, most, loop_tolerance, loop_passes):
+    def visitor(self, visit, again, most, loop_tolerance, loop_passes):
         """visit(t): one visit of an exchange, made once: a loops.Loop solved (its passes counted in `most`), or a
-        port's driven inputs set from their sources and its outputs read again if they depend on them; None if
-        there is nothing to do."""
+        port's driven inputs set from their sources and its outputs of the columns `again` (schedule's) read
+        again; None if there is nothing to do."""
         values = self.values
         if visit.__class__ is loops.Loop:
             def solve(t):
@@ -187,7 +214,7 @@ class _Exchanges:
                                               loops.solve(self, visit, t, loop_tolerance, loop_passes))
             return solve
         p = visit
-        fetch = self.fetchers[id(p)] if p.feeds else None
+        fetch = self.fetcher(p, again[id(p)]) if id(p) in again else None
         if not p.write:
             return fetch
         sources, inputs, write = p.sources, p.inputs, p.write
@@ -206,11 +233,12 @@ class _Exchanges:
         connections without loops make theirs in C (master.native), between the events."""
         system, values, h, t0, n, sink = self.system, self.values, self.h, self.t0, self.n, self.sink
         self.fetchers = {id(p): self.fetcher(p) for p in plan if p.read}
-        visits, reading = self.schedule(plan, stages)
+        visits, reading, again = self.schedule(plan, stages)
         most = {v.description: 0 for v in visits if isinstance(v, loops.Loop)}
-        fast = None if real_time or most or self.exact else native.exchanges(self, plan, visits, reading)
+        fast = None if real_time or most or self.exact else native.exchanges(self, plan, visits, reading, again)
         self.native = fast is not None
-        one = None if fast else self.python_exchange(plan, visits, reading, most, loop_tolerance, loop_passes)
+        one = None if fast else self.python_exchange(plan, visits, reading, again, most, loop_tolerance,
+                                                     loop_passes)
         for p in plan:
             if p.read:
                 values[p.outputs] = p.read()
@@ -250,11 +278,11 @@ class _Exchanges:
         out.overruns, out.worst_late_s, out.loops = overruns, worst, list(most.items())
         return out
 
-    def python_exchange(self, plan, visits, reading, most, loop_tolerance, loop_passes):
+    def python_exchange(self, plan, visits, reading, again, most, loop_tolerance, loop_passes):
         """one(k, t): exchange point k in Python (visits, the row, the steps, the reads after them); None, or
         (k, the Terminated of an FMU that asked to end the simulation in the step from t)."""
         values, rows, exact, n = self.values, self.rows, self.exact, self.n
-        exchanges = [f for f in (self.visitor(v, most, loop_tolerance, loop_passes) for v in visits) if f]
+        exchanges = [f for f in (self.visitor(v, again, most, loop_tolerance, loop_passes) for v in visits) if f]
         steps, fetch_after = [p.step for p in plan], [self.fetchers[id(p)] for p in reading]
         # a row goes into its place in `rows` as packed doubles: numpy's conversion of a list cost more
         record, width = struct.Struct(f"{len(values)}d").pack_into, len(values) * rows.itemsize
@@ -310,11 +338,13 @@ def _initialize(system, ports, coupling, index, values, t0):
             for x, v in zip(free_inputs, fmu.reader(free_inputs)()):
                 values[index[f"{inst}.{x}"]] = v
         outputs = slice(index[f"{inst}.{outs[0]}"], index[f"{inst}.{outs[-1]}"] + 1) if outs else None
+        depends = fmu.feedthrough()
         plan.append(_Port(
             inputs=[index[f"{inst}.{x}"] for x in driven], sources=sources,
             write=fmu.writer(driven) if driven else None,
             outputs=outputs, read=fmu.reader(outs) if outs else None,
-            feeds=coupling == "gauss-seidel" and any(map(fmu.feedthrough().get, outs)),
+            feeds=coupling == "gauss-seidel" and any(map(depends.get, outs)),
+            fed=[index[f"{inst}.{x}"] for x in outs if depends[x] & set(driven)],
             step=fmu.stepper(), fmu=fmu))
     return plan
 

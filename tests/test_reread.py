@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hydraulic_vsc import yardstick
-from hydraulic_vsc.master import CoSimulation
+from hydraulic_vsc.master import CoSimulation, native
 from test_native import assert_same, both
 
 HERE = Path(__file__).parent
@@ -22,8 +22,8 @@ def c_fmus(tmp_path_factory):
 
 def test_an_fmu_read_after_its_step_reads_again_only_what_depends_on_its_inputs(monkeypatch, c_fmus):
     """`user` takes echo.y2 (no feedthrough declared): it is visited first, so echo is read after its step; y1
-    (declared on u) and y3 (no dependencies attribute: on every input) are read again after u is set, in that
-    one call (the columns apart), y2 is not. `alone`, whose outputs nothing takes, is read only at its visit:
+    (declared on u) and y3 (no dependencies attribute: on every input) are read again after u is set, in one
+    call (the columns apart), y2 is not. `alone`, whose outputs nothing takes, is read only at its visit:
     all of them there."""
     sine = {"type": "sine", "amplitude": 1.0, "frequency": 1.0}
     system = CoSimulation({"user": c_fmus["Feedthrough"], "echo": c_fmus["Echo"], "alone": c_fmus["Echo"]},
@@ -39,3 +39,8 @@ def test_an_fmu_read_after_its_step_reads_again_only_what_depends_on_its_inputs(
     assert fast["echo.y2"].tolist() == [u[0] + 2, *(u[:-1] + 2)]
     assert fast["user.u"].tolist() == fast["echo.y2"].tolist()
     assert fast["alone.y2"].tolist() == (fast["alone.u"] + 2).tolist()
+    # the C plan's reads: one call each
+    columns = [c for c in fast if c != "time"]
+    reads = [(kind, [columns[i] for i in at]) for kind, _, at in native._PLANS[system][1].handlers if at]
+    assert reads == [("get", ["user.y"]), ("get", ["echo.y1", "echo.y3"]), ("get", ["alone.y1", "alone.y2", "alone.y3"]),
+                     ("read", ["echo.y1", "echo.y2", "echo.y3"])]

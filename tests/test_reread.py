@@ -42,5 +42,5 @@ def test_an_fmu_read_after_its_step_reads_again_only_what_depends_on_its_inputs(
     # the C plan's reads: one call each
     columns = [c for c in fast if c != "time"]
     reads = [(kind, [columns[i] for i in at]) for kind, _, at in native._PLANS[system][1].handlers if at]
-    assert reads == [("get", ["user.y"]), ("get", ["echo.y1", "echo.y3"]), ("get", ["alone.y1", "alone.y2", "alone.y3"]),
-                     ("read", ["echo.y1", "echo.y2", "echo.y3"])]
+    assert reads == [("get", ["user.y"]), ("get", ["echo.y1", "echo.y3"]),
+                     ("get", ["alone.y1", "alone.y2", "alone.y3"]), ("read", ["echo.y1", "echo.y2", "echo.y3"])]

@@ -110,14 +110,12 @@ class _Exchanges:
     def fetcher(self, p, columns=None):
         """fetch(t): the port's outputs (those of the column indices `columns`, a list in the port's order, if
         given) read into the values, made once; CosimError if one is not finite."""
-        values = self.values
-        if columns is None or columns == list(range(p.outputs.start, p.outputs.stop)):
-            outputs, get = p.outputs, p.read
-        else:
-            get = p.fmu.reader(self.names(columns))
-            together = columns == list(range(columns[0], columns[-1] + 1))
-            outputs = slice(columns[0], columns[-1] + 1) if together else columns
-        if outputs.__class__ is slice:
+        values, whole = self.values, list(range(p.outputs.start, p.outputs.stop))
+        columns = whole if columns is None else columns
+        get = p.read if columns == whole else p.fmu.reader(self.names(columns))
+        together = columns == list(range(columns[0], columns[-1] + 1))
+        outputs = slice(columns[0], columns[-1] + 1) if together else columns
+        if together:
             def fetch(t):
                 got = get()
                 values[outputs] = got
@@ -197,8 +195,8 @@ class _Exchanges:
         reading = [p for p, later in zip(plan, self.system.users_later(self.order))
                    if p.read and not (p.feeds and later and id(p) not in in_loop)]
         # a port read after doStep anyway reads at its visit only the outputs that depend on the inputs just set:
-        # the others, by the FMU's ModelStructure, cannot change when those are set
-        after = {id(p) for p in reading} - in_loop
+        # the others, by the FMU's ModelStructure, cannot change when those are set (a loop reads its members whole)
+        after = {id(p) for p in reading}
         again = {id(p): p.fed if id(p) in after else list(range(p.outputs.start, p.outputs.stop))
                  for p in visits if p.__class__ is _Port and p.feeds}
         return visits, reading, {i: columns for i, columns in again.items() if columns}

@@ -115,6 +115,7 @@ class FloatTables:
     class (FLOAT, FLOAT_NAME) and makes get_floats and set_floats its FMI calls. They guard themselves (the
     guard's survive_fatal, inline: they are called several times a step, and a wrapper's call is a frame)."""
     FLOAT = FLOAT_NAME = None
+    ARRAYS = False   # whether the variables have dimensions (pythonfmu3's)
 
     def __init__(self, **kwargs):
         self._getters, self._setters = {}, {}   # value reference -> getter, setter (or a refusal)
@@ -126,7 +127,7 @@ class FloatTables:
         vr = var.value_reference
         if not isinstance(var, self.FLOAT):
             self._getters[vr] = self._setters[vr] = refusal(vr, self.FLOAT_NAME)
-        elif getattr(var, "dimensions", None):   # pythonfmu3 reads an array as several values
+        elif self.ARRAYS and var.dimensions:   # pythonfmu3 reads an array as several values
             raise ValueError(f"{var.name}: the project's editions declare scalar variables only")
         else:
             self._getters[vr], self._setters[vr] = var.getter, var.setter

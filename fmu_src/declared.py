@@ -7,6 +7,7 @@ the inputs an output depends on, and maps it to the model. The build composes th
 declarations into that version's variables and model description (hydraulic_vsc/build.py): a variable
 declared here appears in both editions.
 """
+import functools
 import json
 import os
 from dataclasses import fields
@@ -14,6 +15,7 @@ from typing import NamedTuple, Optional
 
 from ..hvsc_spec.bounds import strict_bounds
 from .access import Slot
+from .stamps import once
 
 
 class C:
@@ -53,6 +55,23 @@ def _defaults(resources):
         return json.load(f)
 
 
+def _declaration(name, kind, causality, description, unit, min, max, depends, tunable):
+    causality = getattr(causality, "name", causality)
+    if causality == C.parameter:
+        variability, initial = ("tunable" if tunable else "fixed"), "exact"
+    else:
+        variability = "continuous" if kind is float else "discrete"
+        initial = "calculated" if causality == C.output else None
+    return Declaration(name, kind, causality, variability, initial, description, unit, min, max,
+                       depends if causality == C.output else ())
+
+
+@functools.cache
+def _fields(table_class):
+    """(the fields, the strict lower bounds) of a parameter dataclass."""
+    return fields(table_class), strict_bounds(table_class)
+
+
 class Declared:
     """What the wrappers share across FMI versions; an edition supplies `_register` (one variable of its
     version) and `Status` (its status enum), and writes `declared` into its model description."""
@@ -71,14 +90,8 @@ class Declared:
         """Register one variable. Outputs are 'calculated'; a tunable parameter may be set between steps."""
         if getter is None and isinstance(setter, Slot):   # an input held in a list reads from there too
             getter = setter.get
-        causality = getattr(causality, "name", causality)
-        if causality == C.parameter:
-            variability, initial = ("tunable" if tunable else "fixed"), "exact"
-        else:
-            variability = "continuous" if kind is float else "discrete"
-            initial = "calculated" if causality == C.output else None
-        declaration = Declaration(name, kind, causality, variability, initial, description, unit, min, max,
-                                  tuple(depends) if causality == C.output else ())
+        arguments = (name, kind, causality, description, unit, min, max, tuple(depends), tunable)
+        declaration = once(self, "declaration", len(self.declared), arguments, lambda: _declaration(*arguments))
         self.declared[name] = declaration
         self._register(declaration, getter, setter, start)
         if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
@@ -90,8 +103,9 @@ class Declared:
         be strictly above its min (`positive`) declares no min: FMI's min is inclusive, and a tool that offers
         the declared bound must get a value the FMU accepts; its bound is declared in the tool's annotation
         instead (hvsc_spec.bounds)."""
-        self.strict.update(strict_bounds(table))
-        for f in fields(table):
+        table_fields, strict = _fields(type(table))
+        self.strict.update(strict)
+        for f in table_fields:
             if f.name in skip or (only is not None and f.name not in only):
                 continue
             kind = type(f.default)

@@ -9,6 +9,7 @@ from ..hvsc_spec.bounds import annotate
 from .access import FloatTables
 from .declared import Declared, bound_text, unit_definitions
 from .guard import guard
+from .stamps import copy_of, once
 
 # by name, as dicts: Enum[name] is a Python call, and a reset registers every variable again
 _VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi2Variability, Fmi2Initial, Fmi2Causality))
@@ -19,6 +20,15 @@ _TYPES = {float: Real, int: Integer, bool: Boolean}
 CALLBACKS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
              "terminate", "get_integer", "get_boolean", "get_string",
              "set_integer", "set_boolean", "set_string")
+
+
+def _variable(d, start):
+    """The pythonfmu variable of the declaration d, without its getter and setter."""
+    options = dict(variability=_VARIABILITY[d.variability])
+    if d.initial:
+        options["initial"] = _INITIAL[d.initial]
+    return _TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality], description=d.description, start=start,
+                          **options)
 
 
 class Edition(FloatTables):
@@ -32,12 +42,9 @@ class Edition(FloatTables):
         guard(cls, CALLBACKS)
 
     def _register(self, d, getter, setter, start):
-        options = dict(variability=_VARIABILITY[d.variability])
-        if d.initial:
-            options["initial"] = _INITIAL[d.initial]
-        self.register_variable(_TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality],
-                                              description=d.description, getter=getter, setter=setter, start=start,
-                                              **options))
+        variable = copy_of(once(self, "variable", len(self.vars), (d, start), lambda: _variable(d, start)))
+        variable.getter, variable.setter = getter, setter
+        self.register_variable(variable)
 
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)
@@ -72,3 +79,4 @@ class Edition(FloatTables):
 
 class DescribedSlave(Declared, Edition, Fmi2Slave):
     """A plain FMI 2.0 slave with the project's declarations (the test FMUs subclass it)."""
+

@@ -11,6 +11,7 @@ from ..hvsc_spec.bounds import annotate
 from .access import FloatTables
 from .declared import bound_text, unit_definitions
 from .guard import guard
+from .stamps import copy_of, once
 
 # by name, as dicts: Enum[name] is a Python call, and a reset registers every variable again
 _VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi3Variability, Fmi3Initial, Fmi3Causality))
@@ -23,10 +24,21 @@ CALLBACKS = ("enter_initialization_mode", "exit_initialization_mode", "do_step",
              "set_int32", "set_boolean", "set_string")
 
 
+def _variable(d, start):
+    """The pythonfmu3 variable of the declaration d, without its getter and setter."""
+    options = dict(variability=_VARIABILITY[d.variability])
+    if d.initial:
+        options["initial"] = _INITIAL[d.initial]
+    if d.kind is float:
+        options["unit"] = d.unit
+    return _TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality], description=d.description, start=start,
+                          **options)
+
+
 class Edition(FloatTables):
     """Mixed in between a wrapper and Fmi3Slave: class X3(Wrapper, Edition, Fmi3Slave)."""
     Status = Fmi3Status
-    FLOAT, FLOAT_NAME = Float64, "Float64"
+    FLOAT, FLOAT_NAME, ARRAYS = Float64, "Float64", True
     get_float64, set_float64 = FloatTables.get_floats, FloatTables.set_floats
 
     def __init_subclass__(cls, **kwargs):
@@ -52,16 +64,11 @@ class Edition(FloatTables):
                                        getter=lambda: self._time))
 
     def _register(self, d, getter, setter, start):
-        options = dict(variability=_VARIABILITY[d.variability])
-        if d.initial:
-            options["initial"] = _INITIAL[d.initial]
-        if d.kind is float:
-            options["unit"] = d.unit
         if start is None and d.causality != "output":   # pythonfmu3 writes no start of its own
             start = getter() if getter else getattr(self, d.name)
-        self.register_variable(_TYPES[d.kind](d.name, causality=_CAUSALITY[d.causality],
-                                              description=d.description, getter=getter, setter=setter,
-                                              start=start, **options))
+        variable = copy_of(once(self, "variable", len(self.vars), (d, start), lambda: _variable(d, start)))
+        variable.getter, variable.setter = getter, setter
+        self.register_variable(variable)
 
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)

@@ -68,8 +68,12 @@ def _declaration(name, kind, causality, description, unit, min, max, depends, tu
 
 @functools.cache
 def _fields(table_class):
-    """(the fields, the strict lower bounds) of a parameter dataclass."""
-    return fields(table_class), strict_bounds(table_class)
+    """((name, kind, description, unit, min, max) of each field, the strict lower bounds) of a parameter
+    dataclass: a field that must be strictly above its min (`positive`) declares no min (declare_parameters)."""
+    entries = tuple((f.name, type(f.default), f.metadata["description"], f.metadata.get("unit"),
+                     None if f.metadata.get("positive") else f.metadata.get("min"), f.metadata.get("max"))
+                    for f in fields(table_class))
+    return entries, strict_bounds(table_class)
 
 
 class Declared:
@@ -90,8 +94,8 @@ class Declared:
         """Register one variable. Outputs are 'calculated'; a tunable parameter may be set between steps."""
         if getter is None and isinstance(setter, Slot):   # an input held in a list reads from there too
             getter = setter.get
-        arguments = (name, kind, causality, description, unit, min, max, tuple(depends), tunable)
-        declaration = once(self, "declaration", len(self.declared), arguments, lambda: _declaration(*arguments))
+        declaration = once(self, "declaration", len(self.declared), _declaration, name, kind, causality, description,
+                           unit, min, max, tuple(depends), tunable)
         self.declared[name] = declaration
         self._register(declaration, getter, setter, start)
         if name in self._defaults:   # as if the master had set it: the defaults of an SSP export's copy
@@ -103,22 +107,18 @@ class Declared:
         be strictly above its min (`positive`) declares no min: FMI's min is inclusive, and a tool that offers
         the declared bound must get a value the FMU accepts; its bound is declared in the tool's annotation
         instead (hvsc_spec.bounds)."""
-        table_fields, strict = _fields(type(table))
+        entries, strict = _fields(type(table))
         self.strict.update(strict)
-        for f in table_fields:
-            if f.name in skip or (only is not None and f.name not in only):
+        for name, kind, description, unit, low, high in entries:
+            if name in skip or (only is not None and name not in only):
                 continue
-            kind = type(f.default)
 
-            def setter(value, name=f.name, kind=kind):
+            def setter(value, name=name, kind=kind):
                 setattr(table, name, kind(value))
                 on_change(name)
 
-            self.declare(f.name, kind, C.parameter, f.metadata["description"],
-                         unit=f.metadata.get("unit"), max=f.metadata.get("max"),
-                         min=None if f.metadata.get("positive") else f.metadata.get("min"),
-                         getter=lambda name=f.name: getattr(table, name), setter=setter,
-                         tunable=f.name in tunable)
+            self.declare(name, kind, C.parameter, description, unit=unit, min=low, max=high,
+                         getter=lambda name=name: getattr(table, name), setter=setter, tunable=name in tunable)
 
     def log_error(self, message):
         self.log(message, self.Status.error)

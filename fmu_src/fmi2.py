@@ -42,7 +42,7 @@ class Edition(FloatTables):
         guard(cls, CALLBACKS)
 
     def _register(self, d, getter, setter, start):
-        variable = copy_of(once(self, "variable", len(self.vars), (d, start), lambda: _variable(d, start)))
+        variable = copy_of(once(self, "variable", len(self.vars), _variable, d, start))
         variable.getter, variable.setter = getter, setter
         self.register_variable(variable)
 

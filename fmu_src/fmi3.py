@@ -66,7 +66,7 @@ class Edition(FloatTables):
     def _register(self, d, getter, setter, start):
         if start is None and d.causality != "output":   # pythonfmu3 writes no start of its own
             start = getter() if getter else getattr(self, d.name)
-        variable = copy_of(once(self, "variable", len(self.vars), (d, start), lambda: _variable(d, start)))
+        variable = copy_of(once(self, "variable", len(self.vars), _variable, d, start))
         variable.getter, variable.setter = getter, setter
         self.register_variable(variable)
 

@@ -10,12 +10,12 @@ plain attributes and dicts, which the copy has its own of); other arguments make
 _MADE = {}   # (class, kind, n) -> (the arguments, what was made of them)
 
 
-def once(owner, kind, n, arguments, make):
-    """What make() makes, made once for owner's class, kind, n and these arguments (compared with ==)."""
+def once(owner, kind, n, make, *arguments):
+    """What make(*arguments) makes, made once for owner's class, kind, n and these arguments (compared with ==)."""
     key = (type(owner), kind, n)
     made = _MADE.get(key)
     if made is None or made[0] != arguments:
-        made = _MADE[key] = (arguments, make())
+        made = _MADE[key] = (arguments, make(*arguments))
     return made[1]
 
 

@@ -18,15 +18,15 @@ class Owner:
 def test_the_same_arguments_give_what_was_made_other_arguments_make_it_anew():
     made = []
 
-    def make():
-        made.append(object())
-        return made[-1]
-    first = once(Owner(), "thing", 0, ("a", 1.0), make)
-    assert once(Owner(), "thing", 0, ("a", 1.0), make) is first and len(made) == 1
-    assert once(Owner(), "thing", 1, ("a", 1.0), make) is not first   # another place
-    changed = once(Owner(), "thing", 0, ("a", 2.0), make)
+    def make(*arguments):
+        made.append(arguments)
+        return object()
+    first = once(Owner(), "thing", 0, make, "a", 1.0)
+    assert once(Owner(), "thing", 0, make, "a", 1.0) is first and made == [("a", 1.0)]
+    assert once(Owner(), "thing", 1, make, "a", 1.0) is not first   # another place
+    changed = once(Owner(), "thing", 0, make, "a", 2.0)
     assert changed is not first and len(made) == 3
-    assert once(Owner(), "thing", 0, ("a", 2.0), make) is changed
+    assert once(Owner(), "thing", 0, make, "a", 2.0) is changed
 
 
 def test_a_copied_variable_shares_no_state_with_its_original():

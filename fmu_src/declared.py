@@ -56,6 +56,7 @@ def _defaults(resources):
 
 
 def _declaration(name, kind, causality, description, unit, min, max, depends, tunable):
+    """The Declaration of declare's arguments: its variability and initial follow from kind and causality."""
     causality = getattr(causality, "name", causality)
     if causality == C.parameter:
         variability, initial = ("tunable" if tunable else "fixed"), "exact"

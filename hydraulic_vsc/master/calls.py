@@ -22,10 +22,28 @@ class PreparedCalls:
         return self.accessors[key]
 
     def writer(self, names):
-        """A function taking a sequence of numbers for the variables `names`, made once a run (not kept: the
-        elements of an array that it does not write get the values held when it is made)."""
-        return typed.writer(self._slave, [self.variables[x] for x in names], self.fmi3, self.failure("set"),
-                            self.python, self._held)
+        """A function taking a sequence of numbers for the variables `names`. Of scalars only, it is kept for the
+        instance's next runs, as a reader is (it writes all its values at every call); with an element of an
+        array it is made anew each run: the elements it does not write get the values held when it is made."""
+        variables = [self.variables[x] for x in names]
+        key = ("set", *names)
+        if key in self.accessors:
+            return self.accessors[key]
+        write = typed.writer(self._slave, variables, self.fmi3, self.failure("set"), self.python, self._held)
+        if not any(isinstance(v, typed.Element) or typed.family(v) == "Array" for v in variables):
+            self.accessors[key] = write
+        return write
+
+    def put(self, kind, vrs, values, time=None):
+        """fmpy's set{kind}(vrs, values) through a prepared call kept for the instance (typed.setter: the same C
+        types, the values converted by ctypes as fmpy's method converts them), its failure raised as call's."""
+        key = ("put", kind, tuple(vrs), len(values))
+        if key not in self.accessors:
+            self.accessors[key] = typed.setter(self._slave, kind, vrs, len(values), self.fmi3, self.python)
+        since = len(self.log)
+        status = self.accessors[key](values)
+        if status > typed.WARNING:
+            raise self.failed_call(f"set{kind}", status, time, since)
 
     def real_call(self, names, direction):
         """The one call that gets ("Get") or sets ("Set") the Real variables `names`, as typed.real_call."""
@@ -77,15 +95,21 @@ class PreparedCalls:
         self._returned3(t, h, terminate, early, last)
 
     def failure(self, name):
-        """failed(status, t=None) for a prepared call `name`: raises CosimError naming the FMU, the call, the
-        time and the FMU's own account of it (its latest error line, else its latest line), as _guarded does
-        for fmpy's calls: an error ends the run, so no error line of an earlier call is there to be taken."""
+        """failed(status, t=None) for a prepared call `name` of the stepping loop: raises failed_call's error
+        with the FMU's whole log: an error ends the run, so no error line of an earlier call is there to be
+        taken."""
         def failed(status, t=None):
-            self._failed = status >= ERROR
-            when = f" at t = {t:.6g} s" if t is not None else ""
-            label = STATUS[status].lower() if 0 <= status < len(STATUS) else f"status {status}"
-            raise CosimError(f"{self.instance}: {name} returned {label}{when}{self._last_log()}")
+            raise self.failed_call(name, status, t)
         return failed
+
+    def failed_call(self, name, status, t=None, since=0):
+        """The CosimError of the call `name` that returned `status` (at time t, if given), naming the FMU, the
+        call, the time and the FMU's own account of it (its latest error line logged since index `since`, else
+        its latest line); after Error or Fatal the instance is marked failed."""
+        self._failed = status >= ERROR
+        when = f" at t = {t:.6g} s" if t is not None else ""
+        label = STATUS[status].lower() if 0 <= status < len(STATUS) else f"status {status}"
+        return CosimError(f"{self.instance}: {name} returned {label}{when}{self._last_log(since)}")
 
     def _terminated2(self, t, h):
         """After fmi2Discard from doStep(t, h): raise Terminated if the FMU asks to end the simulation (FMI 2.0,

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from . import pythonfmu_hygiene as imports, typed
 from ..hvsc_spec import bounds
-from .calls import ERROR, STATUS, PreparedCalls
+from .calls import STATUS, PreparedCalls
 from .errors import CosimError, did_you_mean
 from .logger import INSTANCES, callbacks
 from .unzip import check_archive, unzip_to_temp
@@ -235,8 +235,16 @@ class FMU(PreparedCalls):
         return ""
 
     def call(self, function, *args, time=None, **kwargs):
-        """Call an fmpy method; on a failed status raise CosimError naming the FMU, the time and its log."""
-        return self._guarded(lambda *a, **k: getattr(self._slave, function)(*a, **k), function, time)(*args, **kwargs)
+        """Call an fmpy method; on a failed status raise CosimError naming the FMU, the call, the time (for doStep
+        its first argument) and the FMU's log since the call (failed_call)."""
+        since = len(self.log)
+        try:
+            return getattr(self._slave, function)(*args, **kwargs)
+        except Exception as e:
+            from fmpy.fmi1 import FMICallException   # fmpy's: only looked up when a call failed
+            if not isinstance(e, FMICallException):
+                raise
+            raise self.failed_call(function, e.status, args[0] if function == "doStep" else time, since) from None
 
     def set(self, names, values, time=None):
         """Set variables by name; values must already have the variables' types (see typed.parse_value)."""
@@ -256,26 +264,10 @@ class FMU(PreparedCalls):
             vrs.append(whole.valueReference)
             vals.extend(held)
         for kind, (vrs, vals) in groups.items():
-            self.call(f"set{kind}", vrs, vals, time=time)
-
-    def _guarded(self, function, name, time=None):
-        """Wrap `function` so that a failed FMI status raises CosimError with the FMU's last log line.
-
-        For doStep the time is the call's first argument, otherwise `time`.
-        """
-        from fmpy.fmi1 import FMICallException
-
-        def guarded(*args, **kwargs):
-            since = len(self.log)
-            try:
-                return function(*args, **kwargs)
-            except FMICallException as e:
-                self._failed = e.status >= ERROR
-                t = args[0] if name == "doStep" else time
-                when = f" at t = {t:.6g} s" if t is not None else ""
-                raise CosimError(f"{self.instance}: {name} returned {STATUS[e.status].lower()}{when}"
-                                 f"{self._last_log(since)}") from None
-        return guarded
+            if kind == "String":   # fmpy's method encodes them
+                self.call(f"set{kind}", vrs, vals, time=time)
+            else:
+                self.put(kind, vrs, vals, time)
 
     def free(self):
         """Terminate (unless the FMU failed) and free the instance; always safe to call. With `reuse` (and the

@@ -272,6 +272,23 @@ def _calls(slave, variables, fmi3, direction, hold_gil=False):
     return calls
 
 
+def setter(slave, kind, vrs, count, fmi3, hold_gil=False):
+    """A function taking the `count` values of the value references `vrs` (an array's all) and making the FMI call
+    set{kind} (a call type: Real, Int8, Boolean...) with them, as fmpy's method of that name makes it: the values
+    converted by ctypes to the same C type; its status returned, not checked."""
+    from ctypes import c_size_t, c_void_p
+    from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
+    values = (ctype(kind, fmi3) * count)()
+    args = (c_void_p(slave.component), (fmi2ValueReference * len(vrs))(*vrs), c_size_t(len(vrs)), values,
+            *((c_size_t(count),) if fmi3 else ()))
+    function = prepared(slave, f"fmi{3 if fmi3 else 2}Set{kind}", hold_gil)
+
+    def put(new):
+        values[:] = new
+        return function(*args)
+    return put
+
+
 def real_call(slave, variables, fmi3, direction):
     """(the FMI function, its instance, value references, values array) of one call getting or setting
     `variables` if they are all Real (Float64) scalars, in their order; None otherwise. The stepping loop's C

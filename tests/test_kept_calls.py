@@ -1,12 +1,16 @@
-"""An instance's prepared set calls are kept from run to run (a sweep's worker resets its instances): FMU.set's
-per type and value references, a writer of scalars. What they set is what fmpy's methods set, a failing one is
-reported as fmpy's is, and an array's writer is still made anew, holding the elements it does not write."""
+"""What a system's runs share (a sweep's worker keeps its system and resets its instances): an instance's prepared
+set calls, FMU.set's per type and value references and a writer of scalars; the columns of the FMUs in an
+order, the driven inputs. What the calls set is what fmpy's methods set, a failing one is reported as fmpy's
+is, an array's writer is still made anew, holding the elements it does not write; runs with other parameters
+and couplings in turn equal fresh systems' runs."""
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hydraulic_vsc import yardstick
-from hydraulic_vsc.master import FMU, CosimError
+from hydraulic_vsc.master import FMU, CoSimulation, CosimError
 from test_fmi_standard import pythonfmu3_build
 
 HERE = Path(__file__).parent
@@ -122,3 +126,59 @@ def test_a_writer_of_an_arrays_element_is_made_anew_with_the_array_as_held(wide3
         assert fmu.writer(["u[2]"]) is not fmu.writer(["u[2]"])
     finally:
         fmu.close()
+
+
+def test_runs_of_one_system_in_turn_equal_fresh_systems_runs(typed_fmu, tmp_path):
+    """Two Typed instances connected in every type, run in turn with other parameters (an instance's all, then
+    none of its own) and couplings: each run equals, to the bit, the run of a system made for it, with the same
+    units and unrecorded outputs, though the previous run's Results were changed by their reader. (Typed's reset
+    is incomplete: its instances are made anew; tests/test_reuse.py runs the project's FMUs reset in turn.)"""
+    (tmp_path / "n.csv").write_text("time,value\n0,1\n0.5,1\n0.5,3\n")
+
+    def system(parameters):
+        return CoSimulation({"a": typed_fmu, "b": typed_fmu},
+                            [("a.count", "b.n"), ("a.on", "b.flag"), ("a.level", "b.mode"), ("a.r_sum", "b.r")],
+                            signals={"a.n": {"type": "table", "file": "n.csv"},
+                                     "a.flag": {"type": "step", "time": 0.2, "initial": 0, "final": 1},
+                                     "a.mode": {"type": "constant", "value": 3}, "a.r": {"type": "constant", "value": 1}},
+                            parameters=parameters, folder=tmp_path)
+    kept = system(None)
+    turns = [({"a.label": "left", "b.inc": 2, "a.inc": "-1", "a.scale": 0.5}, "gauss-seidel"),
+             ({"b.inc": 3}, "jacobi"), ({"a.inc": 4, "b.scale": 2.0}, "gauss-seidel"), ({}, "jacobi")]
+    try:
+        previous = None
+        for parameters, coupling in turns:
+            kept.parameters = kept.checked(parameters)
+            ours = kept.run(0.1, 1.0, coupling=coupling)
+            theirs = system(parameters).run(0.1, 1.0, coupling=coupling)
+            assert ours.names() == theirs.names() and ours.units == theirs.units
+            assert ours.unrecorded == theirs.unrecorded == ["a.name", "b.name"]
+            for name in theirs.names():
+                assert np.array_equal(ours[name].view(np.uint64), theirs[name].view(np.uint64)), (coupling, name)
+            assert previous is None or not np.array_equal(ours["b.count"], previous)
+            previous = ours["b.count"]
+            ours.units.clear()   # the reader's to change: the next run's are its own
+            ours.unrecorded.append("x")
+    finally:
+        kept.close()
+
+
+def test_checked_values_are_kept_by_type_and_exact_text(typed_fmu, monkeypatch):
+    """checked() keeps what it made of a plain value: -0.0 after 0.0 keeps its sign, True for an Integer after 1
+    is refused, an Integer given to a Real is a float, a refused value is refused again, and the kept ones are
+    let go after CHECKED_KEPT of them."""
+    from hydraulic_vsc.master import cosim
+    monkeypatch.setattr(cosim, "CHECKED_KEPT", 3)
+    sim = CoSimulation({"a": typed_fmu})
+    assert math.copysign(1.0, sim.checked({"a.scale": 0.0})["a.scale"]) == 1.0
+    assert math.copysign(1.0, sim.checked({"a.scale": -0.0})["a.scale"]) == -1.0
+    assert sim.checked({"a.inc": 1}) == {"a.inc": 1} and type(sim.checked({"a.scale": 1})["a.scale"]) is float
+    with pytest.raises(CosimError, match="inc is Integer: give a whole number"):
+        sim.checked({"a.inc": True})
+    for _ in range(2):
+        with pytest.raises(CosimError, match="inc is Integer: give a whole number"):
+            sim.checked({"a.inc": 1.5})
+        with pytest.raises(CosimError, match="inc must be <= 5"):
+            sim.checked({"a.inc": 6})
+    assert sim.checked({"a.flag": True, "a.mode": "low"}) == {"a.flag": True, "a.mode": 2}
+    assert len(sim._checked) <= 3

@@ -32,6 +32,8 @@ from ..hvsc_spec.signals import make_signal
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 FEEDTHROUGH = {"none": False, "all": True, False: False, True: True}   # what a user may state of an FMU
+_PLAIN = (bool, int, float, str)   # the types of the parameter values checked() keeps
+CHECKED_KEPT = 4096                # how many it keeps
 
 
 def split(name):
@@ -114,6 +116,8 @@ class CoSimulation:
         names = names or {}
         self._order = None   # (the FMUs' stated feedthrough, gauss-seidel's stages for it), made at a run
         self._known = {}     # 'instance.variable' -> its model variable, as variable() found it
+        self._kept = {}      # what kept() made, by its key
+        self._checked = {}   # (name, type, repr) of a parameter's value -> the value checked() made of it
         for label, table in (("name map", names), ("feedthrough", feedthrough or {}), ("inputs", inputs or {})):
             unknown = set(table) - set(fmus)
             if unknown:
@@ -243,6 +247,11 @@ class CoSimulation:
         is unknown, a constant, of the wrong type or out of range."""
         typed = {}
         for name, value in (parameters or {}).items():
+            # a sweep's runs give most values again: a value of a plain type checked once (repr: -0.0 is not 0.0)
+            key = (name, value.__class__, repr(value)) if value.__class__ in _PLAIN else None
+            if key in self._checked:
+                typed[name] = self._checked[key]
+                continue
             var = self._var(name, ("parameter", "input"))
             if var.variability == "constant":
                 raise CosimError(f"{name} is a constant and cannot be set")
@@ -250,6 +259,10 @@ class CoSimulation:
                 typed[name] = parse_value(value, var, self._above(name))
             except ValueError as e:
                 raise CosimError(f"{split(name)[0]}.{e}") from None
+            if key is not None:
+                if len(self._checked) >= CHECKED_KEPT:   # a sweep of many values: kept a while, not for ever
+                    self._checked.clear()
+                self._checked[key] = typed[name]
         return typed
 
     def unconnected(self):
@@ -292,6 +305,13 @@ class CoSimulation:
         if name not in self._known:
             self._known[name] = self._var(name, None)
         return self._known[name]
+
+    def kept(self, key, make):
+        """make(), made once for the system's runs under `key` (hashable): for what depends only on what the
+        system was made of (its FMUs' model descriptions, connections and signals), not on a run's parameters."""
+        if key not in self._kept:
+            self._kept[key] = make()
+        return self._kept[key]
 
     def unit(self, name):
         return unit_of(self.variable(name))
@@ -352,9 +372,11 @@ class CoSimulation:
 
     def users_later(self, order):
         """For each instance in `order`: whether every FMU that takes its outputs comes after it."""
-        position = {inst: i for i, inst in enumerate(order)}
-        return [all(position[split(dest)[0]] > position[inst] for source, dest in self.connections
-                    if split(source)[0] == inst) for inst in order]
+        def later():
+            position = {inst: i for i, inst in enumerate(order)}
+            return [all(position[split(dest)[0]] > position[inst] for source, dest in self.connections
+                        if split(source)[0] == inst) for inst in order]
+        return list(self.kept(("users later", *order), later))
 
     def source(self, dest, index, values):
         """Where the input `dest` takes its value from: a column index (a connection), or a function of t

@@ -57,27 +57,52 @@ def run(system, stages, n, h, t0, stop_time, coupling, real_time=False, sink=Non
     return out
 
 
+class _Layout(NamedTuple):
+    """The columns of a run of a system's FMUs in an order, which its runs share (CoSimulation.kept): they
+    depend only on the FMUs' model descriptions."""
+    ports: tuple        # (instance, recorded inputs, recorded outputs) per FMU, in the order
+    columns: tuple      # "instance.variable" of each column
+    index: dict         # column name -> its index
+    starts: tuple       # each column's value until read: its variable's start value (0 without one), what a
+                        # connected input gets in initialization mode, before the FMUs' outputs are read
+    exact: tuple        # (index, numpy type) of the Int64 and UInt64 columns: float64 rows hold 53 bits, so they
+                        # are also kept exactly, beside them
+    units: dict         # column name -> its unit or None
+    unrecorded: tuple   # "instance.variable" of the outputs not recorded (Strings)
+
+    @classmethod
+    def of(cls, system, order):
+        ports, columns = [], []
+        for inst in order:
+            fmu = system.fmus[inst]
+            ins, outs = recorded(fmu, "input"), recorded(fmu, "output")
+            ports.append((inst, tuple(ins), tuple(outs)))
+            columns += [f"{inst}.{x}" for x in ins + outs]
+        kinds = {"Int64": np.int64, "UInt64": np.uint64}
+        index = {name: i for i, name in enumerate(columns)}
+        return cls(tuple(ports), tuple(columns), index,
+                   tuple(_start(system.variable(c)) for c in columns),
+                   tuple((i, kinds[system.variable(c).type]) for i, c in enumerate(columns)
+                         if system.variable(c).type in kinds),
+                   {c: system.unit(c) for c in columns},
+                   tuple(f"{inst}.{x}" for inst in order for x in system.fmus[inst].names("output")
+                         if f"{inst}.{x}" not in index))
+
+
 class _Exchanges:
     """The columns, values and rows of one run, and its stepping loop."""
 
     def __init__(self, system, stages, n, h, t0, stop_time, tolerance, sink):
         self.system, self.n, self.h, self.t0, self.sink = system, n, h, t0, sink
         self.order = [inst for stage in stages for inst in stage.members]
-        self.columns, self.ports = [], []
         for inst in self.order:
-            fmu = system.fmus[inst]
-            fmu.instantiate(t0, stop_time, tolerance)
-            ins, outs = recorded(fmu, "input"), recorded(fmu, "output")
-            self.ports.append((inst, ins, outs))
-            self.columns += [f"{inst}.{x}" for x in ins + outs]
-        self.index = {name: i for i, name in enumerate(self.columns)}
-        # until read, a value is its variable's start value (0 without one): what a connected input gets in
-        # initialization mode, before the FMUs' outputs are read
-        self.values = [_start(system.variable(c)) for c in self.columns]
+            system.fmus[inst].instantiate(t0, stop_time, tolerance)
+        layout = system.kept(("layout", *self.order), lambda: _Layout.of(system, self.order))
+        self.ports, self.columns, self.index = layout.ports, list(layout.columns), dict(layout.index)
+        self.layout = layout
+        self.values = list(layout.starts)
         self.rows = np.empty((n + 1, len(self.columns)))
-        # float64 rows hold 53 bits: the Int64 and UInt64 columns are also kept exactly, beside them
-        self.exact = [(i, np.zeros(n + 1, np.int64 if system.variable(c).type == "Int64" else np.uint64))
-                      for i, c in enumerate(self.columns) if system.variable(c).type in ("Int64", "UInt64")]
+        self.exact = [(i, np.zeros(n + 1, kind)) for i, kind in layout.exact]
         self.times = t0 + h * np.arange(n + 1)
         self.recorded = self.sent = 0   # rows recorded, and given to the sink
         self.stopped = None   # (instance, time) of an FMU that asked to end the simulation
@@ -102,9 +127,7 @@ class _Exchanges:
             columns[self.columns[i]] = column[:k].copy()
         return Results(self.times[:k], columns,
                        complete, error, {name: list(fmu.log) for name, fmu in system.fmus.items()},
-                       {c: system.unit(c) for c in self.columns},
-                       unrecorded=[f"{inst}.{x}" for inst in self.order for x in system.fmus[inst].names("output")
-                                   if f"{inst}.{x}" not in self.index],
+                       dict(self.layout.units), unrecorded=list(self.layout.unrecorded),
                        stopped=self.stopped, native=self.native)
 
     def fetcher(self, p, columns=None):
@@ -318,14 +341,17 @@ def _due(events, t0, h, k):
 
 def _initialize(system, ports, coupling, index, values, t0):
     """Parameters, initialization mode, the driven inputs' first values; a _Port per FMU."""
-    plan = []
+    plan, parameters = [], {}
+    for name, value in system.parameters.items():   # each instance's, in their order
+        inst, var = name.split(".", 1)
+        parameters.setdefault(inst, {})[var] = value
     for inst, ins, outs in ports:
         fmu = system.fmus[inst]
-        own = {var: value for name, value in system.parameters.items()
-               for i, var in [name.split(".", 1)] if i == inst}
+        own = parameters.get(inst, {})
         fmu.set(list(own), list(own.values()), time=t0)
         fmu.enter_initialization()
-        driven = [x for x in ins if f"{inst}.{x}" in system.signals or f"{inst}.{x}" in system.source_of]
+        driven = system.kept(("driven", inst), lambda: tuple(x for x in ins if f"{inst}.{x}" in system.signals
+                                                              or f"{inst}.{x}" in system.source_of))
         # a column index for a connected input, a function of t for a signal or a scaled connection
         sources = [system.source(f"{inst}.{x}", index, values) for x in driven]
         fmu.set(driven, [_typed(values[i] if isinstance(i, int) else i(t0), fmu.variables[x])

@@ -48,10 +48,11 @@ def _first_crossing(t, y, level):
 
 
 def step_index(F_d):
-    changed = np.flatnonzero(F_d != F_d[0])
-    if not len(changed):
+    changed = F_d != F_d[0]
+    k = changed.argmax()   # the first change (argmax of Booleans: the first True), 0 if none
+    if not changed[k]:
         raise CosimError("the reference F_d never changes: the step metrics need a reference step")
-    return changed[0]
+    return k
 
 
 def highpass_sections(cutoff, fs):
@@ -117,7 +118,7 @@ def compute(t, F, F_d, u, window=1.0):
     for name, a in (("F", F), ("F_d", F_d), ("u", u)):
         if a.shape != t.shape:
             raise CosimError(f"metrics: {name} has {a.size} samples, time has {t.size}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise CosimError(f"metrics: {name} is not finite everywhere")
     sigma = F - F_d
     k0 = step_index(F_d)

@@ -5,7 +5,7 @@ import math
 
 from .. import api
 from ..master import COUPLINGS, CosimError, check_time_grid, did_you_mean
-from ..master.cosim import check_loop_settings
+from ..master.settings import check_loop_settings
 
 RUN_OPTIONS = ("step", "stop_time", "coupling")
 

@@ -98,27 +98,57 @@ def read_results(path):
     return read_run(path) if str(path).endswith(SUFFIX) else api.read_csv(path)
 
 
-def _column(values, name):
-    """A table column as a pyarrow array: whole numbers (the run index), numbers, booleans, else text."""
+TABLE_BATCH = 8192   # rows of a sweep table converted at a time (one row group each): memory bounded by it
+
+
+def _kinds(rows, fields):
+    """{field: the pyarrow type of its column} over every row: `run` whole numbers; a column whose values
+    present are all booleans bool, all numbers (or none present) float64, else text."""
     pa = _pyarrow()
-    present = [v for v in values if v is not None]
-    if name == "run":
-        return pa.array([int(v) for v in values], pa.int64())
-    if present and all(isinstance(v, bool) for v in present):
-        return pa.array(values, pa.bool_())
-    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in present):
-        return pa.array([None if v is None else float(v) for v in values], pa.float64())
-    return pa.array([None if v is None else str(v) for v in values], pa.string())
+    seen = {f: [False, True, True] for f in fields}   # any present, all booleans, all numbers
+    for row in rows:
+        for f, s in seen.items():
+            v = row.get(f)
+            if v is not None:
+                is_bool = isinstance(v, bool)
+                s[0], s[1], s[2] = True, s[1] and is_bool, s[2] and not is_bool and isinstance(v, (int, float))
+    return {f: pa.int64() if f == "run" else pa.bool_() if present and booleans else pa.float64() if numbers
+            else pa.string() for f, (present, booleans, numbers) in seen.items()}
+
+
+def _column(values, kind):
+    """A table column of the pyarrow type `kind` (_kinds)."""
+    pa = _pyarrow()
+    if kind == pa.int64():
+        return pa.array([int(v) for v in values], kind)
+    if kind == pa.float64():
+        return pa.array([None if v is None else float(v) for v in values], kind)
+    if kind == pa.string():
+        return pa.array([None if v is None else str(v) for v in values], kind)
+    return pa.array(values, kind)
 
 
 def write_table(rows, fields, path):
-    """A sweep's table (one row a run, the columns `fields`) as a Parquet file, atomically."""
-    _pyarrow()
-    import pyarrow as pa
+    """A sweep's table (one row a run, the columns `fields`) as a Parquet file, atomically. rows: a list, or
+    anything iterable twice (sweep.table.TableRows reads a CSV table each time): the first pass decides the
+    columns' types, the second converts TABLE_BATCH rows at a time, so a table of 10^6 runs is never whole in
+    memory."""
+    pa = _pyarrow()
     import pyarrow.parquet as pq
-    table = pa.table({f: _column([r.get(f) for r in rows], f) for f in fields})
-    with atomic_open(path, "wb") as f:
-        pq.write_table(table, f, compression="zstd")
+    kinds = _kinds(rows, fields)
+    schema = pa.schema(list(kinds.items()))
+
+    def batch(chunk):
+        return pa.Table.from_arrays([_column([r.get(f) for r in chunk], kinds[f]) for f in fields], schema=schema)
+    with atomic_open(path, "wb") as f, pq.ParquetWriter(f, schema, compression="zstd") as out:
+        chunk = []
+        for row in rows:
+            chunk.append(row)
+            if len(chunk) == TABLE_BATCH:
+                out.write_table(batch(chunk))
+                chunk = []
+        if chunk:
+            out.write_table(batch(chunk))
     return Path(path)
 
 

@@ -92,6 +92,23 @@ def test_sweep_table_reads_back_as_the_csv_table(tmp_path):
         assert a["plant.beta"] == b["plant.beta"]
 
 
+def test_a_table_larger_than_a_batch_reads_back_as_its_csv(tmp_path, monkeypatch):
+    # converted a few rows at a time: a column's type is decided over all its rows, not the first batch's
+    # (here "error" is empty until run 11, "plant.beta" until run 6)
+    monkeypatch.setattr(store, "TABLE_BATCH", 5)
+    rows = [{"run": i, "plant.beta": 6.89e8 + i if i > 5 else None, "status": "ok",
+             "error": "plant: boom" if i == 11 else "", "file": ""} for i in range(13)]
+    writer = sweep.ResultWriter(tmp_path, ["plant.beta"])
+    for row in rows:
+        writer.add(dict(row))
+    writer.close()
+    import pyarrow.parquet as pq
+    assert pq.ParquetFile(tmp_path / "table.parquet").metadata.num_row_groups == 3
+    assert store.read_table(tmp_path / "table.parquet") == sweep.read_table(tmp_path / "table.csv")
+    schema = pq.read_schema(tmp_path / "table.parquet")
+    assert (schema.field("error").type, schema.field("plant.beta").type) == ("string", "double")
+
+
 def test_read_sweep_in_one_call_by_run_and_by_column(tmp_path):
     n = 40
     (tmp_path / "runs").mkdir()

@@ -73,7 +73,7 @@ class ResultWriter:
         for index in sorted(self.waiting):
             self.append(self.waiting.pop(index))
         self.finish()
-        store.write_table(read_table(self.path), self.fields, self.out_dir / COLUMNAR)
+        store.write_table(TableRows(self.path), self.fields, self.out_dir / COLUMNAR)
         return self.path
 
     def start(self):
@@ -101,20 +101,34 @@ class ResultWriter:
             raise CosimError(f"cannot write {self.path}: {e.strerror or e}") from None
 
 
+def _value(text):
+    """A table cell as read back: a number as a float, an empty cell None, else the text."""
+    if text == "" or text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+class TableRows:
+    """The rows of a sweep table (CSV), read from the file anew at each iteration, one row at a time."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __iter__(self):
+        try:
+            with open(self.path, newline="") as f:
+                for row in csv.DictReader(f):
+                    yield {k: _value(v) for k, v in row.items()}
+        except OSError as e:
+            raise CosimError(f"cannot read sweep table {self.path}: {e.strerror}") from None
+
+
 def read_table(path):
     """The rows of a sweep table, numbers as floats and empty cells as None."""
-    def value(text):
-        if text == "" or text is None:
-            return None
-        try:
-            return float(text)
-        except ValueError:
-            return text
-    try:
-        with open(path, newline="") as f:
-            return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(f)]
-    except OSError as e:
-        raise CosimError(f"cannot read sweep table {path}: {e.strerror}") from None
+    return list(TableRows(path))
 
 
 def done_before(out_dir, points, keep=None):

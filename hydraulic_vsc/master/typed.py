@@ -257,31 +257,32 @@ def _calls(slave, variables, fmi3, direction, hold_gil=False):
     """For each call type: (positions, the arguments of its prepared FMI call, the function, the values array,
     converter of a Python number to the array's type or None, offset of each position's value in the array
     or None where they are the positions' order)."""
-    from ctypes import c_size_t, c_void_p
-    from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
-    component = c_void_p(slave.component)
     calls = []
     for kind, positions in _groups(variables, fmi3):
         wholes, offsets, count = _layout(variables, positions)
-        vrs = (fmi2ValueReference * len(wholes))(*(w.valueReference for w in wholes))
-        values = (ctype(kind, fmi3) * count)()
-        function = prepared(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}", hold_gil)
+        function, args, values = _call(slave, direction, kind, [w.valueReference for w in wholes], count, fmi3,
+                                       hold_gil)
         convert = None if kind in ("Real", "Float64", "Float32") else bool if kind == "Boolean" and fmi3 else int
-        args = (component, vrs, c_size_t(len(wholes)), values, *((c_size_t(count),) if fmi3 else ()))
         calls.append((positions, args, function, values, convert, None if offsets == list(range(count)) else offsets))
     return calls
+
+
+def _call(slave, direction, kind, vrs, count, fmi3, hold_gil):
+    """(the prepared FMI function {direction}{kind}, its arguments for the value references `vrs`, the array
+    of their `count` values that the arguments hold)."""
+    from ctypes import c_size_t, c_void_p
+    from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
+    values = (ctype(kind, fmi3) * count)()
+    args = (c_void_p(slave.component), (fmi2ValueReference * len(vrs))(*vrs), c_size_t(len(vrs)), values,
+            *((c_size_t(count),) if fmi3 else ()))
+    return prepared(slave, f"fmi{3 if fmi3 else 2}{direction}{kind}", hold_gil), args, values
 
 
 def setter(slave, kind, vrs, count, fmi3, hold_gil=False):
     """A function taking the `count` values of the value references `vrs` (an array's all) and making the FMI call
     set{kind} (a call type: Real, Int8, Boolean...) with them, as fmpy's method of that name makes it: the values
     converted by ctypes to the same C type; its status returned, not checked."""
-    from ctypes import c_size_t, c_void_p
-    from fmpy.fmi2 import fmi2ValueReference   # the same C type as fmi3ValueReference
-    values = (ctype(kind, fmi3) * count)()
-    args = (c_void_p(slave.component), (fmi2ValueReference * len(vrs))(*vrs), c_size_t(len(vrs)), values,
-            *((c_size_t(count),) if fmi3 else ()))
-    function = prepared(slave, f"fmi{3 if fmi3 else 2}Set{kind}", hold_gil)
+    function, args, values = _call(slave, "Set", kind, vrs, count, fmi3, hold_gil)
 
     def put(new):
         values[:] = new

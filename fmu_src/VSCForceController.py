@@ -54,8 +54,9 @@ class VSCForceController(Declared):
         self.declare_parameters(self.params, self._invalidate, skip=LATER)
         # structure 3's variables after all others, so the earlier ones keep their value references
         name, unit, text = POSITION
-        self.declare(name, float, C.input, text, unit=unit, start=self.inputs[5],
-                     setter=Slot(self.inputs, 5, self, "_evaluated"))
+        at = len(INPUTS)   # x's place in inputs: after INPUTS
+        self.declare(name, float, C.input, text, unit=unit, start=self.inputs[at],
+                     setter=Slot(self.inputs, at, self, "_evaluated"))
         for i, (name, unit, text) in enumerate(OBSERVED, start=len(Command._fields)):
             self.declare(name, float, C.output, text, unit=unit, depends=["F", "F_d", "x"],
                          getter=Entry(evaluated, i))

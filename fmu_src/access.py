@@ -4,7 +4,8 @@ both editions, served from tables of the getters and setters made as each variab
 pythonfmu's get_real and set_real (pythonfmu3's get_float64 and set_float64) look the variable up, test its
 type (isinstance over an ABC) and read its getter or setter for every value of every call: about a third of
 what a call costs in Python, several times a step. These keep what pythonfmu's do: a value is read through
-its getter and float(), set through its setter as it comes; a value reference of another type raises their
+its getter and float() (the sequences of Entry outputs hold floats already), set through its setter as it
+comes; a value reference of another type raises their
 TypeError, an unknown one KeyError, at that reference, after the values before it. The getters and setters
 are read once, when the variable is registered (the wrappers never change them later).
 
@@ -56,6 +57,19 @@ def refusal(vr, type_name):
     def refuse(*value):
         raise TypeError(message)
     return refuse
+
+
+def missing(vr):
+    """What a call takes for a value reference the slave does not have: it raises pythonfmu's KeyError (a new
+    one each time: the guard marks the exceptions it has kept references for)."""
+    def refuse(*value):
+        raise KeyError(vr)
+    return refuse
+
+
+def _entries(table, key):
+    """The table's getters or setters of the value references `key`, where one is missing what raises it."""
+    return [table[vr] if vr in table else missing(vr) for vr in key]
 
 
 def _alike(calls, kind, keys):
@@ -145,14 +159,9 @@ class FloatTables:
             raise
 
     def _reader(self, key):
-        getters = [self._getters.get(vr) for vr in key]
+        getters = _entries(self._getters, key)
         first = _alike(getters, Entry, ("fetch",))
-        if first is not None:
-            read = _read_entries(first.fetch, [g.index for g in getters])
-        elif None in getters:   # a reference the slave does not have: KeyError there, at each call
-            return lambda: [float(self._getters[vr]()) for vr in key]
-        else:
-            read = _read_each(getters)
+        read = _read_each(getters) if first is None else _read_entries(first.fetch, [g.index for g in getters])
         if len(self._reads) < KEPT:
             self._reads[key] = read
         return read
@@ -171,19 +180,9 @@ class FloatTables:
             raise
 
     def _writer(self, key):
-        setters = [self._setters.get(vr) for vr in key]
+        setters = _entries(self._setters, key)
         first = _alike(setters, Slot, ("store", "owner", "derived"))
-        if first is not None:
-            write = _write_slots(first, [s.index for s in setters])
-        elif None in setters:   # as above
-            return lambda values: self._write_each(key, values)
-        else:
-            write = _write_each(setters)
+        write = _write_each(setters) if first is None else _write_slots(first, [s.index for s in setters])
         if len(self._writes) < KEPT:
             self._writes[key] = write
         return write
-
-    def _write_each(self, vrs, values):
-        setters = self._setters
-        for vr, value in zip(vrs, values):
-            setters[vr](value)

@@ -11,7 +11,7 @@ from ..hvsc_spec.bounds import annotate
 from .access import FloatTables
 from .declared import bound_text, unit_definitions
 from .guard import guard
-from .stamps import copy_of, once
+from .stamps import register
 
 # by name, as dicts: Enum[name] is a Python call, and a reset registers every variable again
 _VARIABILITY, _INITIAL, _CAUSALITY = (dict(e.__members__) for e in (Fmi3Variability, Fmi3Initial, Fmi3Causality))
@@ -66,9 +66,7 @@ class Edition(FloatTables):
     def _register(self, d, getter, setter, start):
         if start is None and d.causality != "output":   # pythonfmu3 writes no start of its own
             start = getter() if getter else getattr(self, d.name)
-        variable = copy_of(once(self, "variable", len(self.vars), _variable, d, start))
-        variable.getter, variable.setter = getter, setter
-        self.register_variable(variable)
+        register(self, _variable, d, start, getter, setter)
 
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)

@@ -28,3 +28,10 @@ def copy_of(variable):
         if value.__class__ is dict:
             state[name] = value.copy()
     return copy
+
+
+def register(slave, make, d, start, getter, setter):
+    """Register with the slave the variable make(d, start) (once per class, copied), with its getter and setter."""
+    variable = copy_of(once(slave, "variable", len(slave.vars), make, d, start))
+    variable.getter, variable.setter = getter, setter
+    slave.register_variable(variable)

@@ -23,12 +23,13 @@ class PreparedCalls:
 
     def writer(self, names):
         """A function taking a sequence of numbers for the variables `names`. Of scalars only, it is kept for the
-        instance's next runs, as a reader is (it writes all its values at every call); with an element of an
-        array it is made anew each run: the elements it does not write get the values held when it is made."""
-        variables = [self.variables[x] for x in names]
+        instance's next runs, as a reader is (it writes all its values at every call); with an array or an
+        element of one it is made anew each run: the elements it does not write get the values held when it is
+        made."""
         key = ("set", *names)
         if key in self.accessors:
             return self.accessors[key]
+        variables = [self.variables[x] for x in names]
         write = typed.writer(self._slave, variables, self.fmi3, self.failure("set"), self.python, self._held)
         if not any(isinstance(v, typed.Element) or typed.family(v) == "Array" for v in variables):
             self.accessors[key] = write

@@ -98,7 +98,7 @@ class FMU(PreparedCalls):
         self.default_tolerance = float(experiment.tolerance) if experiment and experiment.tolerance else None
         self.declared_feedthrough = None   # None: as ModelStructure says; False: no output on an input; True: all
         self._named, self._feeds = {}, {}   # names() by causality, feedthrough() by declared_feedthrough
-        self.accessors = {}   # the instance's readers and stepper, kept while it lives (PreparedCalls)
+        self.accessors = {}   # its readers, writers, stepper and set calls, kept while it lives (PreparedCalls)
         self.log = []          # (status label, message) in the order the FMU sent them
         self._slave = None
         self.reuse = False    # free() keeps the instance, terminated, and the next instantiate() resets it

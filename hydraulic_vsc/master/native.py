@@ -142,7 +142,7 @@ class Exchanges:
             ops.append(_op(STEP, p.fmu, *p.fmu.step_call()))
             self.handlers.append(("step", p, None))
         for p in reading:
-            ops.append(self._get(p, "read", list(range(p.outputs.start, p.outputs.stop)), calls[id(p)][1]))
+            ops.append(self._get(p, "read", p.output_columns, calls[id(p)][1]))
         self.ops = (_Op * len(ops))(*ops)
         width = len(run.values)
         self.values = (c_double * (width + len(self.signals)))()
@@ -256,10 +256,10 @@ def exchanges(run, ports, visits, reading, again):
     # each port's set, get and visit's get as one call of Reals (typed.real_call; () where it makes none, None
     # where it cannot)
     calls = {id(p): (p.fmu.real_call(run.names(p.inputs), "Set") if p.write else (),
-                     p.fmu.real_call(run.names(range(p.outputs.start, p.outputs.stop)), "Get") if p.read else (),
+                     p.fmu.real_call(run.names(p.output_columns), "Get") if p.read else (),
                      p.fmu.real_call(run.names(again[id(p)]), "Get") if id(p) in again else ())
              for p in ports}
-    lib = library() if None not in (call for pair in calls.values() for call in pair) else None
+    lib = library() if None not in (call for port_calls in calls.values() for call in port_calls) else None
     # what the C loop does not take is not looked at again at the system's next runs
     _PLANS[run.system] = shape, lib and Exchanges(run, ports, visits, reading, again, calls, lib)
     return _PLANS[run.system][1]

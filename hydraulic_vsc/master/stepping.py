@@ -28,10 +28,15 @@ class _Port(NamedTuple):
     write: Callable     # sets the driven inputs, or None
     outputs: slice      # the FMU's output columns, or None
     read: Callable      # reads the outputs, or None
-    feeds: bool         # gauss-seidel: some output depends directly on inputs, read it again after setting them
+    feeds: bool         # gauss-seidel: some output depends directly on inputs (those in `fed` are read again)
     fed: list           # the column indices of the outputs that depend directly on a driven input
     step: Callable      # doStep(t, h)
     fmu: object         # the FMU (master.fmu), for master.native
+
+    @property
+    def output_columns(self):
+        """The column indices of the FMU's outputs, in their order."""
+        return list(range(self.outputs.start, self.outputs.stop))
 
 
 def recorded(fmu, causality):
@@ -133,7 +138,7 @@ class _Exchanges:
     def fetcher(self, p, columns=None):
         """fetch(t): the port's outputs (those of the column indices `columns`, a list in the port's order, if
         given) read into the values, made once; CosimError if one is not finite."""
-        values, whole = self.values, list(range(p.outputs.start, p.outputs.stop))
+        values, whole = self.values, p.output_columns
         columns = whole if columns is None else columns
         get = p.read if columns == whole else p.fmu.reader(self.names(columns))
         together = columns == list(range(columns[0], columns[-1] + 1))
@@ -220,7 +225,7 @@ class _Exchanges:
         # a port read after doStep anyway reads at its visit only the outputs that depend on the inputs just set:
         # the others, by the FMU's ModelStructure, cannot change when those are set (a loop reads its members whole)
         after = {id(p) for p in reading}
-        again = {id(p): p.fed if id(p) in after else list(range(p.outputs.start, p.outputs.stop))
+        again = {id(p): p.fed if id(p) in after else p.output_columns
                  for p in visits if p.__class__ is _Port and p.feeds}
         return visits, reading, {i: columns for i, columns in again.items() if columns}
 

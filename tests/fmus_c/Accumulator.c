@@ -2,7 +2,6 @@
  * Value references: 0 u input, 1 y output, 2 k parameter. LeakyReset.c builds the same FMU with a reset that
  * restores the parameter but forgets the state, as a careless tool's FMU might. */
 #include <stdlib.h>
-#include <string.h>
 #include "fmi2Functions.h"
 #include "fmi2_plain.h"
 
@@ -56,8 +55,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
     Accumulator *a = (Accumulator *)c;

@@ -1,7 +1,6 @@
 /* y = a u + b at once (true direct feedthrough, declared): two of them close an algebraic loop whose
  * solution is known in closed form. Value references: 0 u input, 1 y output, 2 a, 3 b parameters (tunable). */
 #include <stdlib.h>
-#include <string.h>
 #include "fmi2Functions.h"
 #include "fmi2_plain.h"
 
@@ -45,8 +44,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) { return fmi2OK; }
 
 #include "fmi2_unsupported.h"

@@ -135,6 +135,8 @@ def write_table(rows, fields, path):
     memory."""
     pa = _pyarrow()
     import pyarrow.parquet as pq
+    if iter(rows) is rows:   # an iterator would be used up by the first pass, leaving an empty table
+        raise TypeError("write_table needs rows it can iterate twice (a list, TableRows), not an iterator")
     kinds = _kinds(rows, fields)
     schema = pa.schema(list(kinds.items()))
 

@@ -5,6 +5,7 @@ import random
 
 import pytest
 
+from hydraulic_vsc.fmu_src.access import KEPT
 from hydraulic_vsc.master import FMU, CosimError
 
 GET = {False: "getReal", True: "getFloat64"}
@@ -109,7 +110,7 @@ def test_more_sets_of_references_than_are_kept_read_right(editions):
     try:
         outs = fmu.names("output")
         rng = random.Random(3)
-        for k in range(3 * 64):
+        for k in range(3 * KEPT):
             names = rng.sample(outs, rng.randint(2, len(outs)))
             assert fmu.call("getReal", refs(fmu, names)) == [fmu.call("getReal", refs(fmu, [n]))[0]
                                                              for n in names], k

@@ -37,6 +37,22 @@ def test_a_copied_variable_shares_no_state_with_its_original():
     assert (copy.name, copy.causality, copy.description, copy.start) == ("K_sigma", original.causality, "gain", 800.0)
 
 
+def test_a_later_instance_takes_the_first_ones_declarations_and_copies_of_its_variables():
+    from pythonfmu import Fmi2Slave
+
+    from hydraulic_vsc.fmu_src.fmi2 import Edition
+    from hydraulic_vsc.fmu_src.VSCForceController import VSCForceController
+
+    class Controller(VSCForceController, Edition, Fmi2Slave):
+        pass
+    first, later = Controller(instance_name="first"), Controller(instance_name="later")
+    assert list(first.declared) == list(later.declared) and len(first.declared) > 30
+    assert all(first.declared[n] is later.declared[n] for n in first.declared)
+    pairs = list(zip(first.vars.values(), later.vars.values()))
+    assert all(a.name == b.name and a.value_reference == b.value_reference for a, b in pairs)
+    assert not any(a is b or a.getter is b.getter for a, b in pairs)
+
+
 @pytest.mark.parametrize("model", ["VSCForceController", "VSCForceController3", "HydraulicActuator",
                                    "HydraulicActuator3"])
 def test_instances_made_one_after_another_keep_their_own_values(editions, model):

@@ -80,6 +80,17 @@ def fmi_call_costs(build_dir, n=5000):
         fmu.free()
 
 
+def step_parts(build_dir):
+    """An exchange step's figures, taken together: the loop (loop_per_step), the FMI calls (fmi_call_costs)
+    and the modules (module_costs, the best of three, as the loop's)."""
+    loop, n, res = loop_per_step(build_dir)
+    calls, python_calls, exchanges = fmi_call_costs(build_dir)
+    costs = [module_costs(res) for _ in range(3)]
+    plant_us, law_us, eq22_us = (min(c[i] for c in costs) for i in range(3))
+    return dict(loop=loop, n=n, res=res, calls=calls, python_calls=python_calls, exchanges=exchanges,
+                plant_us=plant_us, law_us=law_us, eq22_us=eq22_us)
+
+
 def module_costs(res, h=0.003):
     """us per 3 ms step of the plant module (the run `res`'s own commands), of the law's step as the controller
     FMU takes it (the sampled controller's command, observed values and advance, on the run's own samples),
@@ -190,7 +201,7 @@ def run(build_dir="build", runs=1000, progress=None):
     """Measure everything and return the report's lines; `runs`: the count of the endurance figures;
     progress(done, total, what comes next) before each stage and at the end."""
     builder.ensure_built(build_dir)
-    stage = _stages(progress, 12)
+    stage = _stages(progress, 11)
     m = measure(build_dir, runs, stage)
     stage("large studies")
     studies.measure(build_dir, m, runs)
@@ -228,15 +239,11 @@ def measure(build_dir, runs, stage=lambda what: None):
         m.imports, m.top, m.unwanted = endurance.run_imports(build_dir, Path(tmp) / "i.csv")
         stage("the C plant")
         c_plant = yardstick.build("HydraulicPlantC", tmp)
-        stage("the stepping loop")
-        m.loop, m.n, res = loop_per_step(build_dir)
+        stage("the stepping loop, its FMI calls and modules")
+        first = step_parts(build_dir)
+        m.n, res = first["n"], first["res"]
         m.commands, m.native = res["plant.u"][:-1], res.native
         m.isolated, _, _ = loop_per_step(build_dir, isolate=True)
-        stage("FMI calls")
-        m.calls, m.python_calls, m.exchanges = fmi_call_costs(build_dir)
-        stage("the modules")
-        costs = [module_costs(res) for _ in range(3)]   # the best of three, as the loop's
-        m.plant_us, m.law_us, m.eq22_us = (min(c[i] for c in costs) for i in range(3))
         ours = builder.fmu_path("HydraulicActuator", build_dir)
         m.kernel = FMU(ours, "plant").md.generationTool
         stage("the plants alone")
@@ -250,6 +257,14 @@ def measure(build_dir, runs, stage=lambda what: None):
         m.many = endurance.in_fresh_process("consecutive_runs", runs, str(build_dir))
         stage(f"{runs} runs in a sweep's worker")
         m.worker = endurance.in_fresh_process("sweep_in_one_worker", runs, str(build_dir), str(Path(tmp) / "soak"))
+        stage("the stepping loop, its FMI calls and modules again")
+        last = step_parts(build_dir)
+    # a slow spell of a shared machine (a second or a minute) slows one of the two takes, not both
+    m.loop = min(first["loop"], last["loop"])
+    m.calls, m.python_calls = ({k: min(first[which][k], last[which][k]) for k in first[which]}
+                               for which in ("calls", "python_calls"))
+    m.exchanges = first["exchanges"]
+    m.plant_us, m.law_us, m.eq22_us = (min(first[k], last[k]) for k in ("plant_us", "law_us", "eq22_us"))
     m.per_step = m.loop / m.n * 1e6
     m.speed_up = m.scaling[1] / m.scaling[max(m.scaling)]
     return m
@@ -260,7 +275,8 @@ def _speed_lines(m):
             f"  its imports (python -X importtime): {m.imports:.2f} s, numpy {m.top.get('numpy', 0):.2f} s, fmpy "
             f"{m.top.get('fmpy', 0):.2f} s; loaded of {', '.join(endurance.NOT_FOR_RUN)}: "
             f"{', '.join(m.unwanted) or 'none'}",
-            f"stepping loop alone: {m.loop:.3f} s = {SPAN / m.loop:.1f}x real time (target 70x), "
+            f"stepping loop alone (the best of 7 runs at the bench's start and of 7 at its end): {m.loop:.3f} s = "
+            f"{SPAN / m.loop:.1f}x real time (target 70x), "
             f"{m.per_step:.0f} us per exchange step, the exchanges in {'C' if m.native else 'Python'} "
             f"(master.native: {native.status()})",
             f"stepping loop with --isolate (each FMU in a worker process): {m.isolated:.3f} s, "

@@ -118,6 +118,12 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     return endurance._stats(times[warm:], before, after)
 
 
+def _fastest(takes):
+    """Of one_worker's figures in several processes: the fastest one's CPU times, the largest growth."""
+    fastest = min(takes, key=lambda t: t["last_s"])
+    return {**fastest, "growth_mb": max(t["growth_mb"] for t in takes)}
+
+
 def kernel_us(build_dir, commands, h=0.003, repeat=5):
     """us per 3 ms step of the plant kernel the plant FMU carries (compiled, if it was), in a fresh process
     that imports it from the FMU's own resources, on the commands of a run: the best of `repeat`."""
@@ -149,8 +155,11 @@ def measure(build_dir, m, runs):
         m.kernel_us, m.kernel_kind = kernel_us(build_dir, m.commands)
         m.formats = formats(build_dir, tmp)
         m.rates = throughput(build_dir, tmp)
-        m.fixed = {which: endurance.in_fresh_process("one_worker", runs, str(build_dir), str(Path(tmp) / which),
-                                                     which, module="studies") for which in ("today", "now")}
+        # each path twice, in turns, in fresh processes: a slow spell of a shared machine slows one take, not both
+        takes = [{which: endurance.in_fresh_process("one_worker", runs, str(build_dir), str(Path(tmp) / which),
+                                                    which, module="studies") for which in ("today", "now")}
+                 for _ in range(2)]
+        m.fixed = {which: _fastest([t[which] for t in takes]) for which in ("today", "now")}
     calls = m.calls
     m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
     m.floor_us = m.fmi_us + m.kernel_us + m.law_us
@@ -178,10 +187,11 @@ def lines(m, cpu):
             f"({f['float64'] / f['csv']:.2f} of CSV, target <= 0.5: {verdict(f['float64'] <= 0.5 * f['csv'])}), "
             f"float32 {f['float32'] / 1e3:.0f} kB ({f['float32'] / f['csv']:.2f})",
             f"  a sweep run's fixed cost (runs of one exchange step in one worker, CPU median of the last "
-            f"{fixed['now']['block']}): today {fixed['today']['last_s'] * 1e3:.2f} ms, now "
-            f"{fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: {verdict(fixed['now']['last_s'] <= 2e-3)})",
-            f"  memory over {fixed['now']['runs'] + 1} such runs: today {fixed['today']['growth_mb']:+.2f} MB, now "
-            f"{growth:+.2f} MB (target < 1 MB: {verdict(growth < 1.0)})",
+            f"{fixed['now']['block']}, the faster of two processes): today {fixed['today']['last_s'] * 1e3:.2f} "
+            f"ms, now {fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: "
+            f"{verdict(fixed['now']['last_s'] <= 2e-3)})",
+            f"  memory over {fixed['now']['runs'] + 1} such runs (the larger of two processes): today "
+            f"{fixed['today']['growth_mb']:+.2f} MB, now {growth:+.2f} MB (target < 1 MB: {verdict(growth < 1.0)})",
             f"  an exchange step {m.per_step:.1f} us against its floor {m.floor_us:.1f} us (its seven FMI calls, one "
             f"value each on the trivial FMU, {m.exchanges}, {m.fmi_us:.1f}; plant kernel ({m.kernel_kind}) "
             f"{m.kernel_us:.1f}; law {m.law_us:.1f}): {m.per_step / m.floor_us:.2f}x (target <= 1.25: "

@@ -201,6 +201,16 @@ def test_run_options_are_checked_before_any_run(tmp_path, fmu_dir):
     assert not (tmp_path / sweep.RUNS).exists()
 
 
+def test_resume_runs_again_a_row_cut_short(tmp_path):
+    # a client killed as it wrote run 1's row left "3" of its reaching time and nothing after: not done
+    fields = sweep.table.fields(["plant.beta"])
+    done = ["0", "1.0", "ok", *["3.4"] * len(metrics.NAMES), "", ""]
+    (tmp_path / sweep.TABLE).write_text(",".join(fields) + "\n" + ",".join(done) + "\n\n1,2.0,ok,3")
+    kept = sweep.done_before(tmp_path, [{"plant.beta": 1.0}, {"plant.beta": 2.0}])
+    assert list(kept) == [0] and kept[0]["reaching_time_s"] == 3.4 and kept[0]["file"] == ""
+    assert [r["run"] for r in sweep.read_table(tmp_path / sweep.TABLE)] == [0.0, 1.0]   # the blank line skipped
+
+
 def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
     vary = {"controller.K_sigma": [1500.0, 2000.0, 3000.0]}
     first, table = sweep.run(short(), vary={"controller.K_sigma": [1500.0, 2000.0]}, out_dir=tmp_path,

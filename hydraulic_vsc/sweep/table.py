@@ -112,7 +112,8 @@ def _value(text):
 
 
 class TableRows:
-    """The rows of a sweep table (CSV), read from the file anew at each iteration, one row at a time."""
+    """The rows of a sweep table (CSV), read from the file anew at each iteration, one row at a time. A row cut
+    short (a client killed as it wrote it) has only the cells it has: no `file`, so --resume runs it again."""
 
     def __init__(self, path):
         self.path = Path(path)
@@ -120,8 +121,11 @@ class TableRows:
     def __iter__(self):
         try:
             with open(self.path, newline="") as f:
-                for row in csv.DictReader(f):
-                    yield {k: _value(v) for k, v in row.items()}
+                cells = csv.reader(f)
+                header = next(cells, [])
+                for row in cells:
+                    if row:   # not a blank line
+                        yield {k: _value(v) for k, v in zip(header, row)}
         except OSError as e:
             raise CosimError(f"cannot read sweep table {self.path}: {e.strerror}") from None
 
@@ -134,7 +138,7 @@ def read_table(path):
 def done_before(out_dir, points, keep=None):
     """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
     same settings at the same index and, if this sweep keeps result files (keep), its file present in this
-    sweep's format (a row cut short by a killed client has lost its file cell, so it runs again). The
+    sweep's format (a row cut short by a killed client has lost its file cell, TableRows, so it runs again). The
     Parquet table is read unless the CSV table is newer (it grows as a sweep runs; the Parquet one is
     written at the end)."""
     keep = keep or store.Keep()

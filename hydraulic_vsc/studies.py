@@ -10,6 +10,7 @@ import sys
 import tempfile
 import time
 import zipfile
+from array import array
 from pathlib import Path
 
 from . import build as builder, endurance, store
@@ -104,7 +105,8 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     instances = frozenset(project_instances(sc)) if path["reuse"] == "project" else frozenset()
     Path(out_dir, "runs").mkdir(parents=True, exist_ok=True)
     writer = ResultWriter(out_dir, list(points[0]), keep=keep)
-    times, before = [], None
+    # the times in an array made before: a list of floats would grow the process by 32 bytes a run itself
+    times, before = array("d", bytes(8 * (warm + count))), None
     with _exchanges(path):
         for i in range(warm + count):
             if i == warm:
@@ -112,7 +114,7 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
             t = time.process_time()
             writer.add(*run_point((i, sc, dict(sc.parameters), points[i], fmus, 1.0,
                                    dict(isolate=False, timeout=None), instances, keep)))
-            times.append(time.process_time() - t)
+            times[i] = time.process_time() - t
     after = endurance._state()
     writer.close()
     return endurance._stats(times[warm:], before, after)

@@ -77,4 +77,3 @@ class Edition(FloatTables):
 
 class DescribedSlave(Declared, Edition, Fmi2Slave):
     """A plain FMI 2.0 slave with the project's declarations (the test FMUs subclass it)."""
-

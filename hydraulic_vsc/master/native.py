@@ -245,10 +245,10 @@ def exchanges(run, ports, visits, reading, again):
     that is not a Real (Float64) scalar."""
     if _off() or not all(p.fmu.in_process for p in ports):
         return None
-    # what the plan is made of besides the system's connections: its instances (a fresh one is elsewhere), the
-    # order of the visits and reads (the coupling's)
+    # what the plan is made of besides the system's connections: its instances (a fresh one is elsewhere), what
+    # each visit reads again, the order of the visits and reads (the coupling's)
     position = {id(p): i for i, p in enumerate(ports)}
-    shape = (tuple((id(p.fmu), p.fmu.component, p.feeds, tuple(again.get(id(p), ()))) for p in ports),
+    shape = (tuple((id(p.fmu), p.fmu.component, tuple(again.get(id(p), ()))) for p in ports),
              tuple(position[id(v)] for v in visits), tuple(position[id(p)] for p in reading))
     kept = _PLANS.get(run.system)
     if kept is not None and kept[0] == shape:

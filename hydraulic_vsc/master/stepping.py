@@ -103,8 +103,8 @@ class _Exchanges:
         for inst in self.order:
             system.fmus[inst].instantiate(t0, stop_time, tolerance)
         layout = system.kept(("layout", *self.order), lambda: _Layout.of(system, self.order))
-        self.ports, self.columns, self.index = layout.ports, list(layout.columns), dict(layout.index)
-        self.layout = layout
+        self.layout = layout   # the system's, for all its runs: read, never changed
+        self.ports, self.columns, self.index = layout.ports, layout.columns, layout.index
         self.values = list(layout.starts)
         self.rows = np.empty((n + 1, len(self.columns)))
         self.exact = [(i, np.zeros(n + 1, kind)) for i, kind in layout.exact]

@@ -129,43 +129,65 @@ def parse_value(text_or_value, var, above=None):
             raise ValueError(f"{name} is String: give a string (got {v!r})")
         return v
     if kind == "Boolean":
-        if isinstance(v, bool):
-            return v
-        if isinstance(v, str) and v.strip().lower() in ("true", "1", "false", "0"):
-            return v.strip().lower() in ("true", "1")
-        if isinstance(v, (int, float)) and v in (0, 1):
-            return bool(v)
-        raise ValueError(f"{name} is Boolean: give true or false (got {v!r})")
+        return _boolean(v, name)
     if kind == "Enumeration":
         items = _enumeration_items(var)
         if isinstance(v, str) and v.strip() in items:
             return items[v.strip()]
     if kind in ("Integer", "Enumeration"):
-        try:
-            if isinstance(v, bool) or (isinstance(v, float) and not v.is_integer()):
-                raise ValueError
-            value = int(v) if not isinstance(v, str) else int(v.strip())
-        except (ValueError, TypeError, OverflowError):
-            value = None
-        items = _enumeration_items(var) if kind == "Enumeration" else None
-        if items and value not in items.values():
-            raise ValueError(f"{name} is an Enumeration of {_items_text(items)} (got {v!r})")
-        if value is None:
-            raise ValueError(f"{name} is {var.type}: give a whole number (got {v!r})")
+        value = _whole(v, var, kind)
     elif kind == "Real":
-        try:
-            if isinstance(v, bool):
-                raise ValueError
-            value = float(v)
-        except (ValueError, TypeError):
-            raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite (got {v!r})")
+        value = _real(v, name)
     elif kind == "Array" and FAMILY.get(var.type) in NUMERIC:
         return _parse_array(v, var)
     else:
         raise ValueError(f"{name} has type {var.type}{' (an array)' if kind == 'Array' else ''}, which this "
                          f"master does not set")
+    _check_range(value, v, var, kind, above)
+    return value
+
+
+def _boolean(v, name):
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, str) and v.strip().lower() in ("true", "1", "false", "0"):
+        return v.strip().lower() in ("true", "1")
+    if isinstance(v, (int, float)) and v in (0, 1):
+        return bool(v)
+    raise ValueError(f"{name} is Boolean: give true or false (got {v!r})")
+
+
+def _whole(v, var, kind):
+    """v as an Integer, or as an Enumeration's number (one of its items')."""
+    try:
+        if isinstance(v, bool) or (isinstance(v, float) and not v.is_integer()):
+            raise ValueError
+        value = int(v) if not isinstance(v, str) else int(v.strip())
+    except (ValueError, TypeError, OverflowError):
+        value = None
+    items = _enumeration_items(var) if kind == "Enumeration" else None
+    if items and value not in items.values():
+        raise ValueError(f"{var.name} is an Enumeration of {_items_text(items)} (got {v!r})")
+    if value is None:
+        raise ValueError(f"{var.name} is {var.type}: give a whole number (got {v!r})")
+    return value
+
+
+def _real(v, name):
+    try:
+        if isinstance(v, bool):
+            raise ValueError
+        value = float(v)
+    except (ValueError, TypeError):
+        raise ValueError(f"{name} is Real: give a number (got {v!r})") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite (got {v!r})")
+    return value
+
+
+def _check_range(value, v, var, kind, above):
+    """Raise ValueError unless `value` (given as v) fits its C type and the variable's min, max and `above`."""
+    name = var.name
     wrong = _out_of_range(value, var)
     if wrong:
         raise ValueError(f"{name} is {wrong}: give a {'' if kind == 'Real' else 'whole '}number in that range "
@@ -176,7 +198,6 @@ def parse_value(text_or_value, var, above=None):
         raise ValueError(f"{name} must be <= {var.max} (got {v!r})")
     if above is not None and not value > above:
         raise ValueError(f"{name} must be > {above:g} (got {v!r})")
-    return value
 
 
 def _parse_array(v, var):

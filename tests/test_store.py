@@ -202,11 +202,18 @@ def test_resume_reads_the_parquet_table(tmp_path, fmu_dir):
                         keep=store.Keep(["plant.F"]), progress=lambda done, total, row: ran.append(row["run"]))
     assert ran == [2] and [r["file"] for r in rows[:2]] == [r["file"] for r in first]
     assert rows[1]["reaching_time_s"] == first[1]["reaching_time_s"]
-    # a sweep that now keeps everything reruns the runs whose files do not hold it
+    # a sweep that now keeps more, or at another precision, or in another format, reruns the runs whose files do
+    # not hold it; one that keeps the row only keeps every run
+    for keep in (store.Keep(store.ALL), store.Keep(store.ALL, precision="float32"), store.Keep(store.ALL, "csv")):
+        ran.clear()
+        rows, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
+                            keep=keep, progress=lambda done, total, row: ran.append(row["run"]))
+        assert sorted(ran) == [0, 1, 2]
+        assert store.read_results(tmp_path / rows[0]["file"]).names() == api.run(short(0.6), build_dir=fmu_dir).names()
     ran.clear()
     sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
-              keep=store.Keep(store.ALL, format="csv"), progress=lambda done, total, row: ran.append(row["run"]))
-    assert sorted(ran) == [0, 1, 2]
+              progress=lambda done, total, row: ran.append(row["run"]))
+    assert ran == []
 
 
 def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):

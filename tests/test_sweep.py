@@ -226,3 +226,27 @@ def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
     again, _ = sweep.run(short(), vary={"controller.K_sigma": [2500.0, 2000.0, 3000.0]}, out_dir=tmp_path,
                          build_dir=fmu_dir, workers=1, resume=True)
     assert again[0]["controller.K_sigma"] == 2500.0 and again[0]["reaching_time_s"] != rows[0]["reaching_time_s"]
+
+
+def test_resume_refuses_runs_made_with_other_settings(tmp_path, fmu_dir):
+    import shutil
+    import zipfile
+    gains = {"controller.K_sigma": [1500.0, 2500.0]}
+    sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1)
+    other = tmp_path / "HydraulicActuator.fmu"   # the same model, another file: another FMU for all a sweep knows
+    shutil.copy(sweep.api.project_fmu("HydraulicActuator", fmu_dir), other)
+    with zipfile.ZipFile(other, "a") as z:
+        z.writestr("documentation/note.txt", "a copy")
+    for changed, named in ((dict(scenario=short(0.8)), "scenario stop_time"),
+                           (dict(set={"plant.k_e": 150e3}), "parameter plant.k_e"),
+                           (dict(swap={"plant": str(other)}), "FMU of plant")):
+        with pytest.raises(CosimError, match=f"made with other settings \\({named}\\)"):
+            sweep.run(changed.pop("scenario", short(0.6)), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir,
+                      workers=1, resume=True, **changed)
+    ran = []
+    sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
+              progress=lambda done, total, row: ran.append(row["run"]))
+    assert ran == []   # the same settings: every run kept
+    (tmp_path / "s" / sweep.record.RECORD).write_text("{")
+    with pytest.raises(CosimError, match="cannot read .*sweep.json"):
+        sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True)

@@ -5,13 +5,14 @@ The grid is the product of the scenario's "sweep" axes (or its list of points) a
 which replace those of the same name. An axis is an FMU parameter "instance.name", or one of the run
 options "step", "stop_time", "coupling". The table (one row a run: its settings, status, metrics, error,
 result file) goes to table.csv, written as the runs end, and table.parquet; what a run keeps besides its row
-(nothing by default; some signals; everything) to RUNS/run-NNN.parquet (or .csv). A run that fails is
-recorded as failed with its error, and the others go on.
+(nothing by default; some signals; everything) to RUNS/run-NNN.parquet (or .csv); the settings the runs
+share to sweep.json. A run that fails is recorded as failed with its error, and the others go on.
 
 Runs go to worker processes, not threads: each FMU embeds a Python interpreter state of its own modules,
 and the GIL would serialise threads anyway. The modules: points (the grid and its check), task (one run,
 where it runs), execution (the loop over the runs, stopping), table (the writer of runs/ and the table),
-remote (Dask clusters that share nothing with this machine).
+remote (Dask clusters that share nothing with this machine), record (the shared settings --resume
+checks).
 """
 import csv
 import os
@@ -21,7 +22,7 @@ from pathlib import Path
 from .. import api, store
 from ..master import CosimError, Interrupted, RunFailed
 from ..reuse import reusable
-from . import execution
+from . import execution, record
 from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
 from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
                     run_status, succeeded)
@@ -37,7 +38,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     dask: a distributed.Client: the runs go to its cluster, whose workers need only this project installed
     (remote.py); the FMUs and the scenario's files travel to them, the results come back here.
     executor: a concurrent.futures-style executor to run on instead; its workers must see the FMUs' paths.
-    resume: keep the runs that out_dir's table already records as done (same settings, status ok).
+    resume: keep the runs that out_dir's table already records as done (same point, status ok), if out_dir's
+    runs were made with the same settings (record.py; CosimError if not).
     isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
     feedthrough, tolerance: as for api.run.
     keep_rows: False returns only the rows not ok (a large sweep's rows are in the table; see tally).
@@ -61,7 +63,11 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
-    kept = done_before(out_dir, points, keep) if resume else {}
+    shared = record.settings(sc, parameters, fmus, window, keep)
+    # runs made with another keep are made again: their files do not hold what is kept now
+    kept = done_before(out_dir, points, keep) if resume and (record.keeps_same(out_dir, shared) or not keep.files) \
+        else {}
+    record.write(out_dir, shared)
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)

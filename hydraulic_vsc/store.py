@@ -11,6 +11,7 @@ A run's file holds `run` (its index in the sweep, -1 for a lone run), `time` (al
 of 9.999 s is 0.5 us off, which would move a reaching time), and the signals at the chosen precision; the
 units, whether the run completed and its error travel in the file's metadata.
 """
+import csv
 import json
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from .master import CosimError, Results
 FORMATS = ("csv", "parquet")
 PRECISIONS = ("float64", "float32")
 SUFFIX = ".parquet"
+TABLE_CSV, TABLE_PARQUET = "table.csv", "table.parquet"   # a sweep's table, as it grows and when it ends
 _META = b"hydraulic_vsc"
 
 
@@ -169,24 +171,50 @@ def read_table(path):
     return rows
 
 
-def read_sweep(out_dir, columns=None, runs=None, table="table.parquet"):
+def current_table(out_dir):
+    """The path of out_dir's sweep table to read, or None if it has none: table.parquet, unless table.csv is
+    newer (the CSV one grows as the runs end, the Parquet one is written when the sweep ends: a sweep killed
+    before its end, or resumed and killed, has only the CSV one up to date)."""
+    path, columnar = Path(out_dir) / TABLE_CSV, Path(out_dir) / TABLE_PARQUET
+    if columnar.is_file() and (not path.is_file() or columnar.stat().st_mtime_ns >= path.stat().st_mtime_ns):
+        return columnar
+    return path if path.is_file() else None
+
+
+def _run_files(table):
+    """[(run, its file cell)] of a sweep table, CSV or Parquet (by its suffix)."""
+    if table.suffix != SUFFIX:
+        try:
+            with open(table, newline="") as f:
+                return [(r.get("run"), r.get("file")) for r in csv.DictReader(f)]
+        except (OSError, UnicodeDecodeError, csv.Error) as e:
+            raise CosimError(f"cannot read sweep table {table}: {' '.join(str(e).split())}") from None
+    return [(r.get("run"), r.get("file")) for r in read_table(table)]
+
+
+def read_sweep(out_dir, columns=None, runs=None, table=None):
     """Every kept run of a sweep in one pyarrow Table (run, time, then the signals), in the order of the runs:
     `columns` limits the signals, `runs` the run indices. `.to_pandas()` gives a DataFrame (with pandas
-    installed). Only the runs its table lists as kept are read, so files of an earlier sweep in the folder
-    are not mixed in."""
+    installed). Only the runs its table (default current_table's; a path or a name in out_dir, CSV or Parquet
+    by its suffix) lists as kept are read, so files of an earlier sweep in the folder are not mixed in."""
     pa = _pyarrow()
     import pyarrow.dataset as ds
     out_dir = Path(out_dir)
-    rows = read_table(out_dir / table)
+    table = out_dir / table if table is not None else current_table(out_dir)
+    if table is None:
+        raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
     wanted = None if runs is None else {int(r) for r in runs}
-    files = [(int(r["run"]), out_dir / r["file"]) for r in rows if r.get("file") and str(r["file"]).endswith(SUFFIX)
-             and (wanted is None or int(r["run"]) in wanted)]
+    listed = [(int(float(run)), file) for run, file in _run_files(table) if file and run not in (None, "")]
+    files = [(i, out_dir / file) for i, file in listed if str(file).endswith(SUFFIX) and (wanted is None or i in wanted)]
     if wanted is not None:
         missing = sorted(wanted - {i for i, _ in files})
         if missing:
             raise CosimError(f"{out_dir}: no signals kept for run(s) {', '.join(map(str, missing[:10]))}")
     if not files:
-        raise CosimError(f"{out_dir}: the sweep kept no run's signals (sweep --keep signals=... or --keep all)")
+        raise CosimError(f"{out_dir}: the sweep kept its runs as CSV, which read_sweep does not read (one such file: "
+                         f"read_results; sweep --keep all --format parquet for a sweep read_sweep reads)"
+                         if listed else f"{out_dir}: the sweep kept no run's signals (sweep --keep INSTANCE.NAME,... "
+                         f"or --keep all)")
     dataset = ds.dataset([str(p) for _, p in sorted(files)], format="parquet")
     names = None if columns is None else ["run", "time", *columns]
     if names is not None:

@@ -132,6 +132,19 @@ def test_read_sweep_in_one_call_by_run_and_by_column(tmp_path):
         store.read_sweep(tmp_path, runs=[7])
     with pytest.raises(CosimError, match="no signal plant.G"):
         store.read_sweep(tmp_path, columns=["plant.G"])
+    # a sweep killed, or resumed and killed, before its end: its CSV table, newer than the Parquet one, is read
+    import os
+    writer = sweep.ResultWriter(tmp_path, [])
+    for row in rows[:5]:
+        writer.append(row)
+    writer.finish()
+    stamp = (tmp_path / "table.parquet").stat().st_mtime_ns + 10**9
+    os.utime(tmp_path / "table.csv", ns=(stamp, stamp))
+    assert set(store.read_sweep(tmp_path).column("run").to_pylist()) == {0, 1, 2, 3, 4}
+    assert store.read_sweep(tmp_path, table="table.parquet").num_rows == whole.num_rows
+    (tmp_path / "table.csv").write_text("run,status,file\n0,ok,runs/run-000.csv\n")
+    with pytest.raises(CosimError, match="kept its runs as CSV"):
+        store.read_sweep(tmp_path)
 
 
 def test_bad_files_one_line_errors(tmp_path):

@@ -247,6 +247,10 @@ def test_resume_refuses_runs_made_with_other_settings(tmp_path, fmu_dir):
     sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
               progress=lambda done, total, row: ran.append(row["run"]))
     assert ran == []   # the same settings: every run kept
+    (tmp_path / "s" / sweep.COLUMNAR).write_text("damaged")   # newer than table.csv: the CSV one is read instead
+    sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
+              progress=lambda done, total, row: ran.append(row["run"]))
+    assert ran == []
     (tmp_path / "s" / sweep.record.RECORD).write_text("{")
     with pytest.raises(CosimError, match="cannot read .*sweep.json"):
         sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True)

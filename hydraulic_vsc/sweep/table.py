@@ -14,8 +14,8 @@ from .. import store
 from ..analysis import metrics
 from ..master import CosimError
 
-TABLE = "table.csv"
-COLUMNAR = "table.parquet"   # the same table as Parquet (hydraulic_vsc.store), written when the sweep ends
+TABLE = store.TABLE_CSV
+COLUMNAR = store.TABLE_PARQUET   # the same table as Parquet (hydraulic_vsc.store), written when the sweep ends
 RUNS = "runs"
 NOT_RUN = "not run"   # the status of a run that was interrupted: --resume runs it again
 
@@ -139,16 +139,17 @@ def done_before(out_dir, points, keep=None):
     """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
     same settings at the same index and, if this sweep keeps result files (keep), its file present in this
     sweep's format (a row cut short by a killed client has lost its file cell, TableRows, so it runs again). The
-    Parquet table is read unless the CSV table is newer (it grows as a sweep runs; the Parquet one is
-    written at the end)."""
+    table read is store.current_table's; a damaged Parquet one gives way to the CSV one, which holds the same rows."""
     keep = keep or store.Keep()
-    path, columnar = Path(out_dir) / TABLE, Path(out_dir) / COLUMNAR
-    if columnar.is_file() and (not path.is_file() or columnar.stat().st_mtime_ns >= path.stat().st_mtime_ns):
-        rows = store.read_table(columnar)
-    elif path.is_file():
-        rows = read_table(path)
-    else:
+    path = store.current_table(out_dir)
+    if path is None:
         return {}
+    try:
+        rows = store.read_table(path) if path.name == COLUMNAR else read_table(path)
+    except CosimError:
+        if path.name != COLUMNAR or not (Path(out_dir) / TABLE).is_file():
+            raise
+        rows = read_table(Path(out_dir) / TABLE)
     kept = {}
     for row in rows:
         i = row.get("run")

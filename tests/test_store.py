@@ -251,5 +251,7 @@ def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
     assert store.read_run(tmp_path / "p" / "runs" / "run-000.parquet").names() == ["time", *sweep.PLOT_SIGNALS]
     done = cli("plot", "p/table.parquet", "--out", "again.png")
     assert done.returncode == 0, done.stderr
+    done = cli("plot", "p/runs/run-000.parquet", "--components", "--out", "c.png")   # kept no part of u
+    assert done.returncode == 2 and "has none of controller.u_c" in done.stderr and "Traceback" not in done.stderr
     done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--keep", "plant.G")
     assert done.returncode == 2 and "records no plant.G" in done.stderr and len(done.stderr.splitlines()) == 1

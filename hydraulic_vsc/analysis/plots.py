@@ -115,11 +115,14 @@ def panels(groups, path, title="", columns=3):
 
 def components(results, path, title=""):
     """F with F_d, and the command's parts u_c (velocity term), u_n (reaching term) and u against time."""
-    plt = _pyplot()
     names = [("controller.u_c", "u_c"), ("controller.u_n", "u_n"), (SIGNALS["u"], "u")]
     present = [(c, label) for c, label in names if c in results.columns]
+    if not present:
+        raise CosimError(f"--components draws the command's parts: the run has none of "
+                         f"{', '.join(c for c, _ in names)} (a sweep keeps them with --keep all or --keep NAME,...)")
+    k, force = _view(results)   # its one-line refusals before any figure is made
+    plt = _pyplot()
     fig, axes = plt.subplots(1 + len(present), 1, sharex=True, figsize=(7.5, 2.0 + 1.6 * len(present)))
-    k, force = _view(results)
     t = results.time[k:]
     axes[0].plot(t, results[force][k:], lw=1.2, label="F")
     axes[0].plot(t, results[SIGNALS["F_d"]][k:], color="0.5", lw=0.8, label="F_d")

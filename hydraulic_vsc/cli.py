@@ -88,6 +88,10 @@ def cmd_run(args):
 def run_format(args):
     """True for Parquet results (--format parquet, or an --out ending .parquet); sets run's default --out."""
     parquet = args.format == "parquet" or (args.format is None and str(args.out or "").endswith(store.SUFFIX))
+    named = Path(args.out).suffix.lower() if args.out else ""
+    if args.format and named in (".csv", store.SUFFIX) and (named == store.SUFFIX) != parquet:
+        raise CosimError(f"--out {args.out} names a {'Parquet' if named == store.SUFFIX else 'CSV'} file, --format "
+                         f"{args.format} the other: give one of them")
     args.out = args.out or ("results.parquet" if parquet else "results.csv")
     if args.precision != "float64" and not parquet:
         raise CosimError("--precision applies to Parquet results: add --format parquet")
@@ -140,11 +144,13 @@ def cmd_sweep(args):
     from . import sweep
     from .analysis import sweep_summary
     scenario = experiment(args)
-    cleared = earlier_sweep(args.out_dir, args.resume, args.overwrite)
-    build_first(scenario, args)
     keep = store.Keep(args.keep, args.format or "parquet", args.precision)
     if args.plot:
         keep = keep.with_signals(sweep.PLOT_SIGNALS)
+    if not keep.files and args.precision != "float64":
+        raise CosimError("--precision applies to kept signals, and the sweep keeps the table row only: add --keep")
+    cleared = earlier_sweep(args.out_dir, args.resume, args.overwrite)
+    build_first(scenario, args)
     client = dask_client(args) if args.dask else None
     bar, ran = _progress(), [0]   # ran: the runs this sweep made (--resume keeps the others)
 

@@ -173,6 +173,8 @@ def test_cli_run_format_parquet_and_plot(tmp_path, fmu_dir):
     assert done.returncode == 0 and (tmp_path / "f.png").stat().st_size > 0, done.stderr
     done = cli("run", "--stop-time", "0.9", "--precision", "float32")
     assert done.returncode == 2 and "--format parquet" in done.stderr
+    done = cli("run", "--stop-time", "0.9", "--format", "parquet", "--out", "odd.csv")
+    assert done.returncode == 2 and "names a CSV file" in done.stderr and not (tmp_path / "odd.csv").exists()
 
 
 GAINS = {"controller.K_sigma": [1500.0, 2500.0, 3000.0]}
@@ -253,5 +255,7 @@ def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
     assert done.returncode == 0, done.stderr
     done = cli("plot", "p/runs/run-000.parquet", "--components", "--out", "c.png")   # kept no part of u
     assert done.returncode == 2 and "has none of controller.u_c" in done.stderr and "Traceback" not in done.stderr
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "f32", "--precision", "float32")
+    assert done.returncode == 2 and "keeps the table row only" in done.stderr and not (tmp_path / "f32").exists()
     done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--keep", "plant.G")
     assert done.returncode == 2 and "records no plant.G" in done.stderr and len(done.stderr.splitlines()) == 1

@@ -65,8 +65,11 @@ def difference(fresh, after):
     if fresh.names() != after.names() or len(fresh.time) != len(after.time):
         return "a run after a reset recorded other columns or rows than a fresh run"
     for name in fresh.names():
-        a, b = (np.ascontiguousarray(r[name], dtype=np.float64) for r in (fresh, after))
-        bad = np.flatnonzero(a.view(np.uint64) != b.view(np.uint64))
+        a, b = (np.ascontiguousarray(r[name]) for r in (fresh, after))
+        if a.dtype != b.dtype:
+            return f"a run after a reset recorded {name} as {b.dtype}, a fresh run as {a.dtype}"
+        # floats by their bits (NaN equals NaN, -0.0 does not equal 0.0); Int64, UInt64 as they are
+        bad = np.flatnonzero(a.view(np.uint64) != b.view(np.uint64) if a.dtype == np.float64 else a != b)
         if len(bad):
             k = bad[0]
             return (f"a run after a reset differs from a fresh run ({name} at t = {fresh.time[k]:.6g} s: "

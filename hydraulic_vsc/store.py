@@ -25,6 +25,7 @@ PRECISIONS = ("float64", "float32")
 SUFFIX = ".parquet"
 TABLE_CSV, TABLE_PARQUET = "table.csv", "table.parquet"   # a sweep's table, as it grows and when it ends
 _META = b"hydraulic_vsc"
+WHOLE = (np.dtype(np.int64), np.dtype(np.uint64))   # the columns Results holds exactly (FMI 3.0's Int64, UInt64)
 
 
 def _pyarrow():
@@ -45,23 +46,25 @@ def run_table(results, precision="float64", columns=None, run=-1):
     missing = [c for c in names if c not in results.columns]
     if missing:
         raise CosimError(f"no signal {', '.join(missing)} in the run (have {', '.join(results.columns)})")
-    kind = pa.float64() if precision == "float64" else pa.float32()
     n = len(results.time)
     arrays = [pa.array(np.full(n, run, dtype=np.int64)), pa.array(np.asarray(results.time, dtype=np.float64))]
-    arrays += [pa.array(np.asarray(results.columns[c], dtype=precision), type=kind) for c in names]
+    # Int64 and UInt64 columns (np.int64, np.uint64) keep their type at any precision: a float would round them
+    values = [np.asarray(results.columns[c]) for c in names]
+    values = [v if v.dtype in WHOLE else v.astype(precision) for v in values]
+    arrays += [pa.array(v) for v in values]
     meta = {"units": {c: results.units.get(c) for c in names}, "complete": bool(results.complete),
             "error": results.error, "stopped": results.stopped}
-    schema = pa.schema([("run", pa.int64()), ("time", pa.float64())] + [(c, kind) for c in names],
+    schema = pa.schema([("run", pa.int64()), ("time", pa.float64())] + [(c, a.type) for c, a in zip(names, arrays[2:])],
                        metadata={_META: json.dumps(meta).encode()})
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
 def write_run(results, path, precision="float64", columns=None, run=-1):
     """Write a run's results (`columns`, default all) as a Parquet file, atomically; return its path."""
-    _pyarrow()
+    pa = _pyarrow()
     import pyarrow.parquet as pq
     table = run_table(results, precision, columns, run)
-    floats = [f.name for f in table.schema if f.name != "run"]
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
     with atomic_open(path, "wb") as f:
         pq.write_table(table, f, compression="zstd", use_byte_stream_split=floats, use_dictionary=["run"],
                        row_group_size=max(1, table.num_rows))
@@ -81,17 +84,22 @@ def _read(path, what, read):
 
 
 def read_run(path):
-    """Results from a run's Parquet file (write_run), float32 columns widened to float64."""
+    """Results from a run's Parquet file (write_run), float32 columns widened to float64, Int64 and UInt64 ones
+    as they are."""
     import pyarrow.parquet as pq
     table = _read(path, "results", pq.read_table)
     raw = (table.schema.metadata or {}).get(_META)
     if raw is None or table.column_names[:2] != ["run", "time"]:
         raise CosimError(f"{path} is not a result file of this tool (run, time, then INSTANCE.VARIABLE columns)")
     meta = json.loads(raw)
-    columns = {c: table.column(c).to_numpy().astype(np.float64) for c in table.column_names[2:]}
+    columns = {c: _widened(table.column(c).to_numpy()) for c in table.column_names[2:]}
     stopped = meta.get("stopped")
     return Results(table.column("time").to_numpy(), columns, meta["complete"], meta["error"],
                    units=meta["units"], stopped=tuple(stopped) if stopped else None)
+
+
+def _widened(values):
+    return values if values.dtype in WHOLE else values.astype(np.float64)
 
 
 def read_results(path):

@@ -109,6 +109,20 @@ def test_a_table_larger_than_a_batch_reads_back_as_its_csv(tmp_path, monkeypatch
     assert (schema.field("error").type, schema.field("plant.beta").type) == ("string", "double")
 
 
+
+def test_int64_and_uint64_columns_keep_their_type_and_every_bit(tmp_path):
+    from hydraulic_vsc.reuse import difference
+    wide = {"w.i": np.array([2**63 - 1, -2**63, 0], np.int64), "w.u": np.array([2**64 - 1, 0, 2**53 + 1], np.uint64),
+            "w.x": np.array([0.1, -0.0, np.nan])}
+    res = Results(np.array([0.0, 0.1, 0.2]), wide, True, "")
+    for precision in store.PRECISIONS:
+        back = store.read_run(store.write_run(res, tmp_path / f"{precision}.parquet", precision))
+        for name in ("w.i", "w.u"):
+            assert back[name].dtype == wide[name].dtype and np.array_equal(back[name], wide[name])
+    # a reset that changed only the lowest bit of an Int64 is caught (through float64 both are 2^63)
+    off = Results(res.time, {**wide, "w.i": wide["w.i"] - np.array([1, 0, 0], np.int64)}, True, "")
+    assert difference(res, res) is None and "w.i at t = 0 s" in difference(res, off)
+
 def test_read_sweep_in_one_call_by_run_and_by_column(tmp_path):
     n = 40
     (tmp_path / "runs").mkdir()

@@ -17,9 +17,10 @@ MODES = ("project", "all", "none")
 
 
 def project_instances(sc, swap=None):
-    """The instances of the scenario that run one of the project's own FMUs (not swapped for another)."""
+    """The instances of the scenario that run one of the project's own FMUs, of either FMI version, by name (not
+    swapped for another)."""
     swap = swap or {}
-    return {inst for inst, entry in sc.fmus.items() if str(swap.get(inst) or entry) in builder.FMUS}
+    return {inst for inst, entry in sc.fmus.items() if str(swap.get(inst) or entry) in builder.FMUS + builder.FMUS3}
 
 
 def reusable(sc, swap, fmus, parameters, first, mode="project", isolated=False, say=None):

@@ -74,6 +74,18 @@ def test_fmi3_plant_after_reset_equals_fresh_runs(tmp_path, resets):
     assert resets == {"plant": 2}
 
 
+
+def test_a_sweep_resets_the_fmi3_editions_and_their_runs_equal_fresh_ones(fmu3_dir, tmp_path, resets):
+    sc = api.load_scenario("faults/force-noise")
+    sc.fmus = {inst: f"{name}3" for inst, name in sc.fmus.items()}   # the four FMI 3.0 editions
+    sc.sweep = [{"sensor.seed": 3, "plant.k_e": 1e7}, {"sensor.seed": 4, "plant.k_e": 2e7},
+                {"sensor.seed": 3, "plant.k_e": 1e7}]   # a sweep's points all set the same names
+    sc.stop_time = 2.7
+    rows, table = sweep.run(sc, out_dir=tmp_path, workers=1, build_dir=fmu3_dir.parent, keep=store.Keep(store.ALL))
+    assert resets == {inst: len(sc.sweep) - 1 for inst in sc.fmus}
+    for row, point in zip(rows, sc.sweep):
+        same_bits(store.read_results(table.parent / row["file"]), api.run(sc, set=point, build_dir=fmu3_dir.parent))
+
 @pytest.fixture(scope="module")
 def accumulators(tmp_path_factory):
     """Scenarios of one C FMU, x += h k u: with a complete reset, and with one that keeps x."""

@@ -20,6 +20,7 @@ STUDY = "robustness-rig"   # the Monte Carlo study on the rig: 10 s runs of the 
 TODAY = dict(reuse="none", keep=("all", "csv"), native="0")
 NOW = dict(reuse="project", keep=("row",), native="1")   # the default now: the row only, instances reset, C
 WARM = 6   # runs a sweep makes before its rate is taken: the workers' start and first runs
+MEMORY_RUNS = 10_000   # the runs over which a worker's memory must stay flat
 
 
 def _sweep(out_dir, build_dir, sample, path, workers, stop_time=None, progress=None):
@@ -120,6 +121,23 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     return endurance._stats(times[warm:], before, after)
 
 
+def pool_cost(build_dir, out, small=100, large=1100, workers=None):
+    """CPU time [s] of a one-step run in a local sweep of STUDY on `workers` processes (default: all cores),
+    counting every process (the sweep's own, its pool's workers): the difference of a sweep of `large` and one
+    of `small` draws (2 points each), so that the workers' start and the FMUs' loading, in both, cancel."""
+    import resource
+
+    def cpu():
+        own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+    spent = {}
+    for n in (small, large):
+        start = cpu()
+        _sweep(Path(out) / f"pool{n}", build_dir, n, NOW, workers or os.cpu_count() or 1, stop_time=0.003)
+        spent[n] = cpu() - start
+    return (spent[large] - spent[small]) / (2 * (large - small))
+
+
 def _fastest(takes):
     """Of one_worker's figures in several processes: the fastest one's CPU times, the largest growth."""
     fastest = min(takes, key=lambda t: t["last_s"])
@@ -158,10 +176,12 @@ def measure(build_dir, m, runs):
         m.formats = formats(build_dir, tmp)
         m.rates = throughput(build_dir, tmp)
         # each path twice, in turns, in fresh processes: a slow spell of a shared machine slows one take, not both
-        takes = [{which: endurance.in_fresh_process("one_worker", runs, str(build_dir), str(Path(tmp) / which),
-                                                    which, module="studies") for which in ("today", "now")}
-                 for _ in range(2)]
+        counts = {"today": runs, "now": max(runs, MEMORY_RUNS)}
+        takes = [{which: endurance.in_fresh_process("one_worker", counts[which], str(build_dir),
+                                                    str(Path(tmp) / which), which, module="studies")
+                  for which in ("today", "now")} for _ in range(2)]
         m.fixed = {which: _fastest([t[which] for t in takes]) for which in ("today", "now")}
+        m.pool_s = pool_cost(build_dir, tmp)
     calls = m.calls
     m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
     m.floor_us = m.fmi_us + m.kernel_us + m.law_us
@@ -192,8 +212,11 @@ def lines(m, cpu):
             f"{fixed['now']['block']}, the faster of two processes): today {fixed['today']['last_s'] * 1e3:.2f} "
             f"ms, now {fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: "
             f"{verdict(fixed['now']['last_s'] <= 2e-3)})",
-            f"  memory over {fixed['now']['runs'] + 1} such runs (the larger of two processes): today "
-            f"{fixed['today']['growth_mb']:+.2f} MB, now {growth:+.2f} MB (target < 1 MB: {verdict(growth < 1.0)})",
+            f"  the same in a local sweep on {os.cpu_count()} workers, every process's CPU: now {m.pool_s * 1e3:.2f} ms "
+            f"(the pool's passing of tasks and rows is the difference)",
+            f"  memory over such runs (the larger of two processes): today {fixed['today']['growth_mb']:+.2f} MB "
+            f"over {fixed['today']['runs']}, now {growth:+.2f} MB over {fixed['now']['runs']} (target < 1 MB "
+            f"over 10^4: {verdict(growth < 1.0 and fixed['now']['runs'] >= MEMORY_RUNS)})",
             f"  an exchange step {m.per_step:.1f} us against its floor {m.floor_us:.1f} us (its seven FMI calls, one "
             f"value each on the trivial FMU, {m.exchanges}, {m.fmi_us:.1f}; plant kernel ({m.kernel_kind}) "
             f"{m.kernel_us:.1f}; law {m.law_us:.1f}): {m.per_step / m.floor_us:.2f}x (target <= 1.25: "

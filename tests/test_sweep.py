@@ -254,3 +254,19 @@ def test_resume_refuses_runs_made_with_other_settings(tmp_path, fmu_dir):
     (tmp_path / "s" / sweep.record.RECORD).write_text("{")
     with pytest.raises(CosimError, match="cannot read .*sweep.json"):
         sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True)
+
+
+def test_short_runs_go_to_the_workers_in_batches_and_give_one_process_rows(tmp_path, fmu_dir, monkeypatch):
+    from hydraulic_vsc.sweep import execution
+    pools = []
+
+    class Seen(execution.Pool):
+        def __init__(self, workers):
+            super().__init__(workers)
+            pools.append(self)
+    monkeypatch.setattr(execution, "Pool", Seen)
+    vary = {"controller.K_sigma": [1000.0 + 25 * k for k in range(80)]}   # 0.3 s runs: a few ms each
+    one, _ = sweep.run(short(0.3), vary=vary, out_dir=tmp_path / "one", build_dir=fmu_dir, workers=1)
+    two, _ = sweep.run(short(0.3), vary=vary, out_dir=tmp_path / "two", build_dir=fmu_dir, workers=2)
+    assert pools[0].batch > 1   # the runs went several to a task
+    assert two == one and {r["status"] for r in one} == {"ok"}

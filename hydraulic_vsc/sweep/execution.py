@@ -13,6 +13,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
@@ -149,21 +150,32 @@ def _worker_start():
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
-class Pool:
-    """Local worker processes. spawn, not fork: a forked child would inherit the parent's loaded FMUs and
-    fmpy's logger state."""
+BATCH_S = 0.05    # a batch of short runs takes about this long in a worker
+MAX_BATCH = 32    # and holds at most this many runs
 
-    def __init__(self, workers):
-        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_worker_start)
-        self.slots = 2 * workers   # one queued behind each run keeps every worker busy
 
-    def submit(self, task):
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)   # a worker started here inherits the mask
-        try:
-            return self.pool.submit(run_point, task)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+def run_batch(tasks):
+    """[(run_point's outcome, the run's wall time [s])] of the tasks in turn; once a stop is asked, the rest are
+    not run."""
+    done = []
+    for task in tasks:
+        if stop_requested():
+            done.append(((not_run(task[0]), None), 0.0))
+            continue
+        start = time.perf_counter()
+        done.append((run_point(task), time.perf_counter() - start))
+    return done
+
+
+def _cancel(future):
+    """Cancel a future no executor runs, and tell its waiters (concurrent.futures.wait counts a cancelled
+    future as done only once it is notified, as an executor does)."""
+    if future.cancel():
+        future.set_running_or_notify_cancel()
+
+
+class _Futures:
+    """What the backends of concurrent.futures-style futures do alike."""
 
     def wait(self, futures, timeout):
         return wait(futures, timeout, FIRST_COMPLETED).done
@@ -176,6 +188,78 @@ class Pool:
         except BrokenProcessPool as e:
             raise WorkerDied(e) from None
 
+
+class Pool(_Futures):
+    """Local worker processes. spawn, not fork: a forked child would inherit the parent's loaded FMUs and
+    fmpy's logger state.
+
+    Short runs go to the workers in batches: handing a task to a worker and its row back costs about 0.7 ms
+    of CPU (pickling, queues, the pool's threads), as much as a run of one exchange step itself. A batch
+    holds as many runs as take BATCH_S, from the runs' mean time so far (one run a task until the first
+    ones are back; a run of 10 s of the paper's test, tens of ms, goes alone). Each run keeps a future of
+    its own, so the sweep's loop sees runs, not batches."""
+
+    def __init__(self, workers):
+        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=_worker_start)
+        self.workers = workers
+        self.batch = 1          # runs a task carries
+        self.run_s = None       # a run's mean wall time, from the batches back
+        self.waiting = []       # (task, its future) not sent yet
+        self.sent = set()       # the pool's futures of the batches not back yet
+
+    @property
+    def slots(self):
+        return 2 * self.workers * self.batch   # a batch queued behind each one running keeps every worker busy
+
+    def submit(self, task):
+        future = Future()
+        self.waiting.append((task, future))
+        if len(self.waiting) >= self.batch:
+            self._send()
+        return future
+
+    def _send(self):
+        if not self.waiting:
+            return
+        batch, self.waiting = self.waiting, []
+        futures = [f for _, f in batch]
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)   # a worker started here inherits the mask
+        try:
+            sent = self.pool.submit(run_batch, [task for task, _ in batch])
+        except (BrokenProcessPool, RuntimeError) as e:   # a worker died since (RuntimeError: the pool shut down)
+            for f in futures:
+                if f.set_running_or_notify_cancel():
+                    f.set_exception(BrokenProcessPool(str(e)))
+            return
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        self.sent.add(sent)
+        sent.add_done_callback(lambda done: self._back(done, futures))
+
+    def _back(self, sent, futures):
+        """A batch is back (in the pool's thread): each run's future gets its outcome, or the batch's error."""
+        self.sent.discard(sent)
+        error = None if sent.cancelled() else sent.exception()
+        outcomes = None if sent.cancelled() or error else sent.result()
+        for i, f in enumerate(futures):
+            if sent.cancelled():
+                _cancel(f)
+            elif not f.set_running_or_notify_cancel():
+                continue
+            elif error:
+                f.set_exception(error)
+            else:
+                f.set_result(outcomes[i][0])
+        if outcomes:
+            mean = sum(t for _, t in outcomes) / len(outcomes)
+            self.run_s = mean if self.run_s is None else 0.8 * self.run_s + 0.2 * mean
+            self.batch = max(1, min(MAX_BATCH, int(BATCH_S / max(self.run_s, 1e-6))))
+
+    def wait(self, futures, timeout):
+        self._send()   # a batch not full goes now: the loop submits no more until some runs are back
+        return super().wait(futures, timeout)
+
     def _signal(self, sig):
         for process in list(self.pool._processes.values()):
             try:
@@ -184,8 +268,11 @@ class Pool:
                 pass
 
     def interrupt(self, futures):
-        for future in futures:
-            future.cancel()   # those not started
+        for _, future in self.waiting:   # not sent
+            _cancel(future)
+        self.waiting = []
+        for sent in list(self.sent):   # batches not started (their runs' futures are cancelled with them)
+            sent.cancel()
         self._signal(signal.SIGTERM)
 
     def kill(self):
@@ -195,7 +282,7 @@ class Pool:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
-class Executor(Pool):
+class Executor(_Futures):
     """A concurrent.futures-style executor the caller started and keeps (bench's warm pools); its workers
     must see the FMUs' paths."""
 

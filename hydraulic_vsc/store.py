@@ -200,6 +200,30 @@ def _run_files(table):
     return [(r.get("run"), r.get("file")) for r in read_table(table)]
 
 
+def sweep_table(out_dir, columns=None, runs=None):
+    """A sweep's table (current_table's, CSV or Parquet) as a pyarrow Table, in one call: `columns` limits its
+    columns (run comes first always), `runs` its rows by run index. The whole answer of a sweep that kept the
+    row only; `.to_pandas()` gives a DataFrame (with pandas installed)."""
+    pa = _pyarrow()
+    import pyarrow.compute as pc
+    import pyarrow.csv
+    import pyarrow.parquet as pq
+    table = current_table(out_dir)
+    if table is None:
+        raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
+    read = pq.read_table if table.suffix == SUFFIX else pyarrow.csv.read_csv
+    whole = _read(table, "sweep table", read)
+    names = whole.column_names if columns is None else ["run", *[c for c in columns if c != "run"]]
+    unknown = [c for c in names if c not in whole.column_names]
+    if unknown:
+        raise CosimError(f"{table}: no column {', '.join(unknown)} (have {', '.join(whole.column_names)})")
+    whole = whole.select(names)
+    if runs is not None:
+        wanted = pa.array([int(r) for r in runs], whole.schema.field("run").type)
+        whole = whole.filter(pc.is_in(whole.column("run"), value_set=wanted))
+    return whole
+
+
 def read_sweep(out_dir, columns=None, runs=None, table=None):
     """Every kept run of a sweep in one pyarrow Table (run, time, then the signals), in the order of the runs:
     `columns` limits the signals, `runs` the run indices. `.to_pandas()` gives a DataFrame (with pandas

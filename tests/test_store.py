@@ -136,6 +136,8 @@ def test_read_sweep_in_one_call_by_run_and_by_column(tmp_path):
     store.write_run(made_up(10, seed=99), tmp_path / "runs" / "run-999.parquet", run=999)   # not in the table
     whole = store.read_sweep(tmp_path)
     assert whole.num_rows == sum(50 + i for i in range(n) if i != 7)
+    frame = whole.to_pandas()   # into pandas, as into pyarrow
+    assert np.array_equal(bits(frame[frame["run"] == 3]["plant.F"].to_numpy()), bits(made_up(53, seed=3)["plant.F"]))
     assert set(whole.column("run").to_pylist()) == set(range(n)) - {7}
     some = store.read_sweep(tmp_path, columns=["plant.F"], runs=[3, 30])
     assert some.column_names == ["run", "time", "plant.F"]
@@ -198,6 +200,11 @@ def test_sweep_keeps_the_row_some_signals_or_everything(tmp_path, fmu_dir):
     rows, table = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "row", build_dir=fmu_dir, workers=1)
     assert [r["file"] for r in rows] == ["", "", ""] and not any((tmp_path / "row" / "runs").iterdir())
     assert store.read_table(tmp_path / "row" / "table.parquet") == sweep.read_table(table)
+    some = store.sweep_table(tmp_path / "row", columns=["reaching_time_s"], runs=[0, 2])   # by column and by run
+    assert some.column_names == ["run", "reaching_time_s"] and some.column("run").to_pylist() == [0, 2]
+    assert some.column("reaching_time_s").to_pylist() == [rows[0]["reaching_time_s"], rows[2]["reaching_time_s"]]
+    frame = store.sweep_table(tmp_path / "row").to_pandas()
+    assert list(frame["controller.K_sigma"]) == GAINS["controller.K_sigma"]
     everything, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "all", build_dir=fmu_dir, workers=1,
                               keep=store.Keep(store.ALL))
     some, _ = sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path / "some", build_dir=fmu_dir, workers=1,

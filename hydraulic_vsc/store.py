@@ -54,8 +54,8 @@ def run_table(results, precision="float64", columns=None, run=-1):
     arrays += [pa.array(v) for v in values]
     meta = {"units": {c: results.units.get(c) for c in names}, "complete": bool(results.complete),
             "error": results.error, "stopped": results.stopped}
-    schema = pa.schema([("run", pa.int64()), ("time", pa.float64())] + [(c, a.type) for c, a in zip(names, arrays[2:])],
-                       metadata={_META: json.dumps(meta).encode()})
+    fields = [("run", pa.int64()), ("time", pa.float64())] + [(c, a.type) for c, a in zip(names, arrays[2:])]
+    schema = pa.schema(fields, metadata={_META: json.dumps(meta).encode()})
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
@@ -237,7 +237,8 @@ def read_sweep(out_dir, columns=None, runs=None, table=None):
         raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
     wanted = None if runs is None else {int(r) for r in runs}
     listed = [(int(float(run)), file) for run, file in _run_files(table) if file and run not in (None, "")]
-    files = [(i, out_dir / file) for i, file in listed if str(file).endswith(SUFFIX) and (wanted is None or i in wanted)]
+    files = [(i, out_dir / file) for i, file in listed
+             if str(file).endswith(SUFFIX) and (wanted is None or i in wanted)]
     if wanted is not None:
         missing = sorted(wanted - {i for i, _ in files})
         if missing:

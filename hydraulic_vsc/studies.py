@@ -212,8 +212,8 @@ def lines(m, cpu):
             f"{fixed['now']['block']}, the faster of two processes): today {fixed['today']['last_s'] * 1e3:.2f} "
             f"ms, now {fixed['now']['last_s'] * 1e3:.2f} ms (target <= 2 ms: "
             f"{verdict(fixed['now']['last_s'] <= 2e-3)})",
-            f"  the same in a local sweep on {os.cpu_count()} workers, every process's CPU: now {m.pool_s * 1e3:.2f} ms "
-            f"(the pool's passing of tasks and rows is the difference)",
+            f"  the same in a local sweep on {os.cpu_count()} workers, every process's CPU: now "
+            f"{m.pool_s * 1e3:.2f} ms (the pool's passing of tasks and rows is the difference)",
             f"  memory over such runs (the larger of two processes): today {fixed['today']['growth_mb']:+.2f} MB "
             f"over {fixed['today']['runs']}, now {growth:+.2f} MB over {fixed['now']['runs']} (target < 1 MB "
             f"over 10^4: {verdict(growth < 1.0 and fixed['now']['runs'] >= MEMORY_RUNS)})",

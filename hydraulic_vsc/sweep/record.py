@@ -50,7 +50,8 @@ def read(out_dir):
     except (OSError, UnicodeDecodeError, ValueError) as e:
         raise CosimError(f"cannot read {path}: {' '.join(str(e).split())} (a damaged record of the earlier "
                          f"sweep: give --overwrite to start it again)") from None
-    if not isinstance(recorded, dict) or recorded.get("version") != VERSION:
+    if not isinstance(recorded, dict) or recorded.get("version") != VERSION or \
+            not all(isinstance(recorded.get(k), dict) for k in ("scenario", "parameters", "fmus")):
         raise CosimError(f"{path} is not a sweep record of this version of the tool")
     return recorded
 
@@ -63,8 +64,7 @@ def keeps_same(out_dir, shared):
     recorded = read(out_dir)
     if recorded is None:
         return True
-    differ = [f"scenario {k}" for k in sorted(set(recorded["scenario"]) | set(shared["scenario"]))
-              if recorded["scenario"].get(k) != shared["scenario"].get(k)]
+    differ = _differing("scenario", recorded["scenario"], shared["scenario"])
     differ += _differing("parameter", recorded["parameters"], shared["parameters"])
     differ += _differing("FMU of", recorded["fmus"], shared["fmus"])
     if recorded.get("window") != shared["window"]:

@@ -204,6 +204,8 @@ def earlier_sweep(out_dir, resume, overwrite):
     runs = sorted(p for p in (out_dir / RUNS).glob("run-*") if p.suffix in (".csv", store.SUFFIX)) \
         if (out_dir / RUNS).is_dir() else []
     tables = [out_dir / name for name in (TABLE, COLUMNAR) if (out_dir / name).exists()]
+    if resume and overwrite:
+        raise CosimError("--resume goes on with the sweep in --out-dir, --overwrite replaces it: give one")
     if resume or not (runs or tables):
         return ""
     what = ", ".join([t.name for t in tables] + ([f"{len(runs)} run files"] if runs else []))

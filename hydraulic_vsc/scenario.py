@@ -43,6 +43,12 @@ class Scenario:
     folder: Path = Path(".")
 
 
+def named_files(sc):
+    """[(name as the scenario gives it, its path)] of the files the scenario's signals and inputs name (tables)."""
+    names = [spec["file"] for spec in sc.signals.values() if isinstance(spec, dict) and spec.get("file")]
+    return [(str(name), Path(sc.folder) / name) for name in names + list(sc.inputs.values())]
+
+
 def shipped():
     """Names of the scenarios shipped with the package, those in subfolders as FOLDER/NAME (faults/supply-drop)."""
     root = resources.files("hydraulic_vsc.scenarios")

@@ -266,6 +266,8 @@ def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
                               cwd=tmp_path, timeout=300)
     done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "row", "--workers", "1")
     assert done.returncode == 0, done.stderr
+    done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "row", "--resume", "--overwrite")
+    assert done.returncode == 2 and "give one" in done.stderr and (tmp_path / "row" / "table.csv").is_file()
     done = cli("plot", "row", "--out", "row.png")
     assert done.returncode == 2 and "kept no run's signals" in done.stderr and "Traceback" not in done.stderr
     done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--out-dir", "p", "--plot", "p.png", "--workers", "1",

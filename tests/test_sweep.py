@@ -291,3 +291,32 @@ def test_a_worker_told_to_stop_runs_no_more_of_its_batch(fmu_dir):
         _STOP.clear()
     # the run going is stopped, and it consumes the stop request: the rest of the batch is left by _TOLD
     assert [row["status"] for (row, _), _ in done] == [sweep.NOT_RUN] * 3
+
+
+def test_resume_knows_tables_by_content_numbers_by_value_and_kept_signals_in_any_order(tmp_path, fmu_dir):
+    table = tmp_path / "fd.csv"
+    table.write_text("time,value\n0,0\n0.1,1000\n")
+    sc = short(0.6)
+    sc.signals = {"controller.F_d": {"type": "table", "file": "fd.csv", "interpolation": "hold"}}
+    sc.folder = tmp_path
+    gains, ran = {"controller.K_sigma": [1500.0, 2500.0]}, []
+
+    def again(scenario, **options):
+        ran.clear()
+        sweep.run(scenario, vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
+                  progress=lambda done, total, row: ran.append(row["run"]), **options)
+        return ran
+    sweep.run(sc, vary=gains, set={"plant.beta": "7e8"}, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1,
+              keep=store.Keep(["plant.F", "controller.u"]))
+    # the same value written another way, the kept signals in another order: every run kept
+    assert again(sc, set={"plant.beta": 700000000.0}, keep=store.Keep(["controller.u", "plant.F"])) == []
+    table.write_text("time,value\n0,0\n0.1,3000\n")   # another reference in the same file
+    with pytest.raises(CosimError, match=r"other settings \(table fd.csv\)"):
+        again(sc, set={"plant.beta": 7e8}, keep=store.Keep(["plant.F", "controller.u"]))
+    # an SSP archive unpacks to a new folder at every load: its runs are resumed all the same
+    archive = api.export_ssp(short(0.6), tmp_path / "system.ssp", build_dir=fmu_dir)
+    sweep.run(str(archive), vary=gains, out_dir=tmp_path / "ssp", build_dir=fmu_dir, workers=1)
+    ran.clear()
+    sweep.run(str(archive), vary=gains, out_dir=tmp_path / "ssp", build_dir=fmu_dir, workers=1, resume=True,
+              progress=lambda done, total, row: ran.append(row["run"]))
+    assert ran == []

@@ -67,7 +67,6 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     # runs made with another keep are made again: their files do not hold what is kept now
     kept = done_before(out_dir, points, keep) if resume and (record.keeps_same(out_dir, shared) or not keep.files) \
         else {}
-    record.write(out_dir, shared)
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
@@ -86,6 +85,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
 
     out = writer(out_dir, list(points[0]), kept, keep)
     try:
+        record.write(out_dir, shared)   # now that the folder's table is this sweep's: a refusal before left it be
         with execution.stop_signals():
             finished, died, stopped = execution.drive(tasks, backend, out, each)
     finally:

@@ -14,20 +14,25 @@ from pathlib import Path
 from ..files import atomic_open
 from ..master import CosimError
 from ..master.unzip import digest
+from .table import same_setting
+from .task import file_digests
 
 RECORD = "sweep.json"
 VERSION = 1
-# a scenario's fields that are not shared settings: the grid (compared point by point) and words
-NOT_SHARED = ("sweep", "distributions", "description", "folder")
+# a scenario's fields that are not shared settings: the grid (compared point by point), words, and where its
+# FMUs and tables are (an SSP archive's are in a new folder at every load): their contents are recorded instead
+NOT_SHARED = ("sweep", "distributions", "description", "folder", "fmus")
 
 
 def settings(sc, parameters, fmus, window, keep):
     """The settings a sweep's runs share, as plain JSON values: the scenario less its grid, the parameters,
-    the FMUs' content digests, the metrics' window and what each run keeps."""
+    the FMUs' and the tables' content digests, the metrics' window and what each run keeps (signals in any
+    order)."""
     shared = {f.name: getattr(sc, f.name) for f in dataclasses.fields(sc) if f.name not in NOT_SHARED}
+    signals = keep.signals if isinstance(keep.signals, str) else sorted(keep.signals)
     return _plain({"version": VERSION, "scenario": shared, "parameters": parameters,
-                   "fmus": {inst: digest(path) for inst, path in fmus.items()}, "window": window,
-                   "keep": {"signals": keep.signals, "format": keep.format, "precision": keep.precision}})
+                   "fmus": {inst: digest(path) for inst, path in fmus.items()}, "files": file_digests(sc),
+                   "window": window, "keep": {"signals": signals, "format": keep.format, "precision": keep.precision}})
 
 
 def _plain(value):
@@ -65,8 +70,9 @@ def keeps_same(out_dir, shared):
     if recorded is None:
         return True
     differ = _differing("scenario", recorded["scenario"], shared["scenario"])
-    differ += _differing("parameter", recorded["parameters"], shared["parameters"])
+    differ += _differing("parameter", recorded["parameters"], shared["parameters"], same_setting)
     differ += _differing("FMU of", recorded["fmus"], shared["fmus"])
+    differ += _differing("table", recorded.get("files", {}), shared["files"])
     if recorded.get("window") != shared["window"]:
         differ.append("metrics window")
     if differ:
@@ -75,5 +81,8 @@ def keeps_same(out_dir, shared):
     return recorded.get("keep") == shared["keep"]
 
 
-def _differing(what, recorded, now):
-    return [f"{what} {k}" for k in sorted(set(recorded) | set(now)) if recorded.get(k) != now.get(k)]
+def _differing(what, recorded, now, same=lambda a, b: a == b):
+    """What of `what` differs between the recorded and the present {name: value} (same: their comparison; a
+    name on one side only differs)."""
+    return [f"{what} {k}" for k in sorted(set(recorded) | set(now))
+            if k not in recorded or k not in now or not same(recorded[k], now[k])]

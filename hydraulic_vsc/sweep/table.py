@@ -156,7 +156,7 @@ def done_before(out_dir, points, keep=None):
         if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
             continue
         i, point = int(i), points[int(i)]
-        same = all(_same_setting(row.get(k), v) for k, v in point.items())
+        same = all(same_setting(row.get(k), v) for k, v in point.items())
         file = row.get("file")
         present = bool(file) and str(file).endswith(keep.suffix) and (Path(out_dir) / file).is_file()
         if same and succeeded(row.get("status")) and (present or (not keep.files and "file" in row)):
@@ -164,7 +164,7 @@ def done_before(out_dir, points, keep=None):
     return kept
 
 
-def _same_setting(recorded, value):
+def same_setting(recorded, value):
     """Whether a table's cell (a float, or text) records the setting `value`: --vary gives text ("2000"),
     which the table reads back as 2000.0."""
     if str(recorded) == str(value) or recorded == value:

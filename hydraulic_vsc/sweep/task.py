@@ -10,6 +10,7 @@ from .. import api
 from ..analysis import metrics
 from ..master import CosimError, Interrupted, RunFailed
 from ..master.unzip import digest
+from ..scenario import named_files
 from .points import split_point
 from .table import NOT_RUN, run_status, succeeded
 
@@ -27,11 +28,11 @@ def _system(scenario, fmus, isolation, reuse=frozenset()):
     """The CoSimulation of the sweep's system in this worker: made at its first run, then reused, so a run
     neither rereads the model descriptions nor checks the connections again (the FMUs stay unzipped too,
     see master.fmu), and the instances of `reuse` are reset for the next run instead of made anew
-    (hydraulic_vsc.reuse). A changed FMU file (its content's digest, not its time stamp: a copy keeps the
-    time) or another system makes a new one."""
+    (hydraulic_vsc.reuse). A changed FMU file or table (its content's digest, not its time stamp: a copy keeps
+    the time) or another system makes a new one."""
     key = pickle.dumps((sorted((k, str(v), digest(v)) for k, v in fmus.items()), scenario.connections,
                         scenario.signals, str(scenario.folder), scenario.names, scenario.events,
-                        scenario.feedthrough, scenario.inputs, isolation, sorted(reuse)))
+                        scenario.feedthrough, scenario.inputs, file_digests(scenario), isolation, sorted(reuse)))
     if key not in _SYSTEM:
         forget_system()
         _SYSTEM[key] = api.system_of(scenario, fmus, **isolation)
@@ -40,6 +41,11 @@ def _system(scenario, fmus, isolation, reuse=frozenset()):
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
     return system
+
+
+def file_digests(sc):
+    """{name: content digest} of the tables the scenario names (None for one that is not a file)."""
+    return {name: digest(path) if path.is_file() else None for name, path in named_files(sc)}
 
 
 def run_point(task):

@@ -58,15 +58,9 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     parameters = {**sc.parameters, **(set or {})}
     check_points(sc, fmus, parameters, points, draws(sc.distributions, sample, seed) if sample else ())
     check_signals(sc, fmus, keep)
-    out_dir = Path(out_dir)
-    try:
-        (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
+    out_dir = _runs_folder(out_dir)
     shared = record.settings(sc, parameters, fmus, window, keep)
-    # runs made with another keep are made again: their files do not hold what is kept now
-    kept = done_before(out_dir, points, keep) if resume and (record.keeps_same(out_dir, shared) or not keep.files) \
-        else {}
+    kept = _resumed(out_dir, points, keep, shared) if resume else {}
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
@@ -92,6 +86,22 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
         table = out.close()
     _raise_if_cut_short(died, stopped, len(kept) + finished, total, table)
     return sorted(([*kept.values()] if keep_rows else []) + rows, key=lambda r: r["run"]), table
+
+
+def _runs_folder(out_dir):
+    out_dir = Path(out_dir)
+    try:
+        (out_dir / RUNS).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CosimError(f"cannot create {out_dir / RUNS}: {e.strerror}") from None
+    return out_dir
+
+
+def _resumed(out_dir, points, keep, shared):
+    """{index: row} of out_dir's runs that --resume keeps: made with the settings `shared` (record.keeps_same
+    refuses others), and done; those whose files hold another keep are made again."""
+    same_keep = record.keeps_same(out_dir, shared)
+    return done_before(out_dir, points, keep) if same_keep or not keep.files else {}
 
 
 def _backend(sc, fmus, dask, executor, workers, todo):

@@ -211,6 +211,17 @@ def package_of(fmu):
     return found.pop() if len(found) == 1 else None
 
 
+def is_project_fmu(fmu):
+    """Whether the file `fmu` is one of the project's FMUs (FMUS, FMUS3) as built here, wherever it lies: it
+    carries the project's package and one of their model names."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            name = re.search(rb'modelName="([^"]*)"', z.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False
+    return bool(name) and name[1].decode() in FMUS + FMUS3 and package_of(fmu) is not None
+
+
 def python_config(wrapper):
     """resources/hvsc_python.cfg: the Python a host without one loads to run the FMU (this interpreter), and
     where pythonfmu's binary `wrapper` has finalizePythonInterpreter (see the shim), if nm can tell."""

@@ -31,7 +31,7 @@ def reusable(sc, swap, fmus, parameters, first, mode="project", isolated=False, 
         raise CosimError(f"reuse must be one of {', '.join(MODES)} (got {mode!r})")
     if mode == "none" or isolated or first is None:
         return frozenset()
-    own = project_instances(sc, swap)
+    own = project_instances(sc, swap) | {inst for inst, path in fmus.items() if builder.is_project_fmu(path)}
     if mode == "project" or own == set(sc.fmus):
         return frozenset(own)
     problem = check(sc, fmus, parameters, *first)

@@ -131,3 +131,16 @@ def test_complete_reset_of_another_tools_fmu_is_reused_with_all_only(accumulator
 def test_reuse_mode_checked():
     with pytest.raises(Exception, match="reuse must be one of project, all, none"):
         sweep.run("baseline", reuse="some", out_dir="/nonexistent/never")
+
+
+def test_the_projects_fmu_given_by_its_path_is_reset_too(fmu_dir, tmp_path, resets):
+    import shutil
+    from test_sweep import short
+    copy = tmp_path / "elsewhere" / "my-plant.fmu"
+    copy.parent.mkdir()
+    shutil.copy(api.project_fmu("HydraulicActuator", fmu_dir), copy)
+    assert build.is_project_fmu(copy) and not build.is_project_fmu(yardstick.build("Accumulator", tmp_path,
+                                                                                   HERE / "fmus_c"))
+    sweep.run(short(0.3), vary={"controller.K_sigma": [1500.0, 2500.0, 3000.0]}, swap={"plant": str(copy)},
+              out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1)
+    assert resets == {"plant": 2, "controller": 2}

@@ -164,19 +164,29 @@ def write_table(rows, fields, path):
     return Path(path)
 
 
-def read_table(path):
-    """The rows of a sweep table written by write_table as the CSV reader (sweep.read_table) gives them:
-    numbers as floats (the run index too), empty and missing values as None."""
+def table_rows(path):
+    """The rows of a sweep table written by write_table, TABLE_BATCH at a time (a table of 10^6 runs is never
+    whole in memory), as the CSV reader (sweep.read_table) gives them: numbers as floats (the run index too),
+    empty and missing values as None."""
+    import pyarrow
     import pyarrow.parquet as pq
-    table = _read(path, "sweep table", pq.read_table)
-    rows = table.to_pylist()
-    for row in rows:
-        for k, v in row.items():
-            if isinstance(v, int) and not isinstance(v, bool):
-                row[k] = float(v)
-            elif v == "":
-                row[k] = None
-    return rows
+    table = _read(path, "sweep table", pq.ParquetFile)
+    try:
+        for batch in table.iter_batches(TABLE_BATCH):
+            for row in batch.to_pylist():
+                for k, v in row.items():
+                    if isinstance(v, int) and not isinstance(v, bool):
+                        row[k] = float(v)
+                    elif v == "":
+                        row[k] = None
+                yield row
+    except (OSError, pyarrow.ArrowException) as e:
+        raise CosimError(f"cannot read sweep table {path}: {' '.join(str(e).split())}") from None
+
+
+def read_table(path):
+    """The rows of a sweep table written by write_table (table_rows), in a list."""
+    return list(table_rows(path))
 
 
 def current_table(out_dir):

@@ -145,11 +145,15 @@ def done_before(out_dir, points, keep=None):
     if path is None:
         return {}
     try:
-        rows = store.read_table(path) if path.name == COLUMNAR else read_table(path)
+        return _done(store.table_rows(path) if path.name == COLUMNAR else TableRows(path), out_dir, points, keep)
     except CosimError:
         if path.name != COLUMNAR or not (Path(out_dir) / TABLE).is_file():
             raise
-        rows = read_table(Path(out_dir) / TABLE)
+        return _done(TableRows(Path(out_dir) / TABLE), out_dir, points, keep)
+
+
+def _done(rows, out_dir, points, keep):
+    """done_before's {index: row} of the table's rows, read one at a time (only the kept ones are held)."""
     kept = {}
     for row in rows:
         i = row.get("run")

@@ -140,7 +140,7 @@ def _column(values, kind):
 
 def write_table(rows, fields, path):
     """A sweep's table (one row a run, the columns `fields`) as a Parquet file, atomically. rows: a list, or
-    anything iterable twice (sweep.table.TableRows reads a CSV table each time): the first pass decides the
+    anything iterable twice (TableRows reads a CSV table each time): the first pass decides the
     columns' types, the second converts TABLE_BATCH rows at a time, so a table of 10^6 runs is never whole in
     memory."""
     pa = _pyarrow()
@@ -199,15 +199,39 @@ def current_table(out_dir):
     return path if path.is_file() else None
 
 
-def _run_files(table):
-    """[(run, its file cell)] of a sweep table, CSV or Parquet (by its suffix)."""
-    if table.suffix != SUFFIX:
+def _cell(text):
+    """A CSV table's cell as read back: a number as a float, an empty cell None, else the text."""
+    if text == "" or text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+class TableRows:
+    """The rows of a sweep table as CSV (sweep.table.ResultWriter's), read from the file anew at each iteration,
+    one row at a time, as table_rows gives the Parquet one's. A row cut short (a client killed as it wrote it)
+    has only the cells it has: no `file`, so --resume runs it again."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __iter__(self):
         try:
-            with open(table, newline="") as f:
-                return [(r.get("run"), r.get("file")) for r in csv.DictReader(f)]
+            with open(self.path, newline="") as f:
+                cells = csv.reader(f)
+                header = next(cells, [])
+                for row in cells:
+                    if row:   # not a blank line
+                        yield {k: _cell(v) for k, v in zip(header, row)}
         except (OSError, UnicodeDecodeError, csv.Error) as e:
-            raise CosimError(f"cannot read sweep table {table}: {' '.join(str(e).split())}") from None
-    return [(r.get("run"), r.get("file")) for r in read_table(table)]
+            raise CosimError(f"cannot read sweep table {self.path}: {' '.join(str(e).split())}") from None
+
+
+def rows_of(table):
+    """The rows of a sweep table, CSV or Parquet by its suffix, one at a time."""
+    return table_rows(table) if Path(table).suffix == SUFFIX else TableRows(table)
 
 
 def sweep_table(out_dir, columns=None, runs=None):
@@ -246,7 +270,7 @@ def read_sweep(out_dir, columns=None, runs=None, table=None):
     if table is None:
         raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
     wanted = None if runs is None else {int(r) for r in runs}
-    listed = [(int(float(run)), file) for run, file in _run_files(table) if file and run not in (None, "")]
+    listed = [(int(r["run"]), r["file"]) for r in rows_of(table) if r.get("file") and r.get("run") is not None]
     files = [(i, out_dir / file) for i, file in listed
              if str(file).endswith(SUFFIX) and (wanted is None or i in wanted)]
     if wanted is not None:

@@ -209,6 +209,9 @@ def test_resume_runs_again_a_row_cut_short(tmp_path):
     kept = sweep.done_before(tmp_path, [{"plant.beta": 1.0}, {"plant.beta": 2.0}])
     assert list(kept) == [0] and kept[0]["reaching_time_s"] == 3.4 and kept[0]["file"] == ""
     assert [r["run"] for r in sweep.read_table(tmp_path / sweep.TABLE)] == [0.0, 1.0]   # the blank line skipped
+    (tmp_path / sweep.TABLE).write_bytes(b"run,file\n\x8a\xff\x00")   # not text: one line, not a traceback
+    with pytest.raises(CosimError, match="cannot read sweep table .*table.csv: 'utf-8' codec"):
+        sweep.done_before(tmp_path, [{"plant.beta": 1.0}])
 
 
 def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):

@@ -73,7 +73,7 @@ class ResultWriter:
         for index in sorted(self.waiting):
             self.append(self.waiting.pop(index))
         self.finish()
-        store.write_table(TableRows(self.path), self.fields, self.out_dir / COLUMNAR)
+        store.write_table(store.TableRows(self.path), self.fields, self.out_dir / COLUMNAR)
         return self.path
 
     def start(self):
@@ -101,55 +101,27 @@ class ResultWriter:
             raise CosimError(f"cannot write {self.path}: {e.strerror or e}") from None
 
 
-def _value(text):
-    """A table cell as read back: a number as a float, an empty cell None, else the text."""
-    if text == "" or text is None:
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-class TableRows:
-    """The rows of a sweep table (CSV), read from the file anew at each iteration, one row at a time. A row cut
-    short (a client killed as it wrote it) has only the cells it has: no `file`, so --resume runs it again."""
-
-    def __init__(self, path):
-        self.path = Path(path)
-
-    def __iter__(self):
-        try:
-            with open(self.path, newline="") as f:
-                cells = csv.reader(f)
-                header = next(cells, [])
-                for row in cells:
-                    if row:   # not a blank line
-                        yield {k: _value(v) for k, v in zip(header, row)}
-        except OSError as e:
-            raise CosimError(f"cannot read sweep table {self.path}: {e.strerror}") from None
-
-
 def read_table(path):
-    """The rows of a sweep table, numbers as floats and empty cells as None."""
-    return list(TableRows(path))
+    """The rows of a sweep table (CSV), numbers as floats and empty cells as None."""
+    return list(store.TableRows(path))
 
 
 def done_before(out_dir, points, keep=None):
     """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
     same settings at the same index and, if this sweep keeps result files (keep), its file present in this
-    sweep's format (a row cut short by a killed client has lost its file cell, TableRows, so it runs again). The
-    table read is store.current_table's; a damaged Parquet one gives way to the CSV one, which holds the same rows."""
+    sweep's format (a row cut short by a killed client has lost its file cell, store.TableRows, so it runs
+    again). The table read is store.current_table's; a damaged Parquet one gives way to the CSV one, which holds
+    the same rows."""
     keep = keep or store.Keep()
     path = store.current_table(out_dir)
     if path is None:
         return {}
     try:
-        return _done(store.table_rows(path) if path.name == COLUMNAR else TableRows(path), out_dir, points, keep)
+        return _done(store.rows_of(path), out_dir, points, keep)
     except CosimError:
         if path.name != COLUMNAR or not (Path(out_dir) / TABLE).is_file():
             raise
-        return _done(TableRows(Path(out_dir) / TABLE), out_dir, points, keep)
+        return _done(store.TableRows(Path(out_dir) / TABLE), out_dir, points, keep)
 
 
 def _done(rows, out_dir, points, keep):

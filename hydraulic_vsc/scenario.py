@@ -13,6 +13,7 @@ from importlib import resources
 from pathlib import Path
 
 from .master import COUPLINGS, CosimError, did_you_mean
+from .master.unzip import digest
 
 KEYS = {"description", "fmus", "connections", "signals", "parameters", "step", "start_time", "stop_time",
         "coupling", "sweep", "names", "distributions", "events", "feedthrough", "tolerance", "loop_tolerance",
@@ -43,10 +44,12 @@ class Scenario:
     folder: Path = Path(".")
 
 
-def named_files(sc):
-    """[(name as the scenario gives it, its path)] of the files the scenario's signals and inputs name (tables)."""
+def table_digests(sc):
+    """{name, as the scenario gives it: content digest, or None if it is not a file} of the tables the scenario's
+    signals and inputs name."""
     names = [spec["file"] for spec in sc.signals.values() if isinstance(spec, dict) and spec.get("file")]
-    return [(str(name), Path(sc.folder) / name) for name in names + list(sc.inputs.values())]
+    paths = {str(name): Path(sc.folder) / name for name in names + list(sc.inputs.values())}
+    return {name: digest(path) if path.is_file() else None for name, path in paths.items()}
 
 
 def shipped():

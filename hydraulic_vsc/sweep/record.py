@@ -14,8 +14,8 @@ from pathlib import Path
 from ..files import atomic_open
 from ..master import CosimError
 from ..master.unzip import digest
+from ..scenario import table_digests
 from .table import same_setting
-from .task import file_digests
 
 RECORD = "sweep.json"
 VERSION = 1
@@ -31,7 +31,7 @@ def settings(sc, parameters, fmus, window, keep):
     shared = {f.name: getattr(sc, f.name) for f in dataclasses.fields(sc) if f.name not in NOT_SHARED}
     signals = keep.signals if isinstance(keep.signals, str) else sorted(keep.signals)
     return _plain({"version": VERSION, "scenario": shared, "parameters": parameters,
-                   "fmus": {inst: digest(path) for inst, path in fmus.items()}, "files": file_digests(sc),
+                   "fmus": {inst: digest(path) for inst, path in fmus.items()}, "files": table_digests(sc),
                    "window": window, "keep": {"signals": signals, "format": keep.format, "precision": keep.precision}})
 
 

@@ -10,7 +10,7 @@ from .. import api
 from ..analysis import metrics
 from ..master import CosimError, Interrupted, RunFailed
 from ..master.unzip import digest
-from ..scenario import named_files
+from ..scenario import table_digests
 from .points import split_point
 from .table import NOT_RUN, run_status, succeeded
 
@@ -32,7 +32,7 @@ def _system(scenario, fmus, isolation, reuse=frozenset()):
     the time) or another system makes a new one."""
     key = pickle.dumps((sorted((k, str(v), digest(v)) for k, v in fmus.items()), scenario.connections,
                         scenario.signals, str(scenario.folder), scenario.names, scenario.events,
-                        scenario.feedthrough, scenario.inputs, file_digests(scenario), isolation, sorted(reuse)))
+                        scenario.feedthrough, scenario.inputs, table_digests(scenario), isolation, sorted(reuse)))
     if key not in _SYSTEM:
         forget_system()
         _SYSTEM[key] = api.system_of(scenario, fmus, **isolation)
@@ -41,11 +41,6 @@ def _system(scenario, fmus, isolation, reuse=frozenset()):
     for fmu in system.fmus.values():
         fmu.log.clear()   # each run's results carry its own log
     return system
-
-
-def file_digests(sc):
-    """{name: content digest} of the tables the scenario names (None for one that is not a file)."""
-    return {name: digest(path) if path.is_file() else None for name, path in named_files(sc)}
 
 
 def run_point(task):

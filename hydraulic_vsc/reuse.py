@@ -16,14 +16,13 @@ from .master import CosimError
 MODES = ("project", "all", "none")
 
 
-def project_instances(sc, swap=None):
-    """The instances of the scenario that run one of the project's own FMUs, of either FMI version, by name (not
-    swapped for another)."""
-    swap = swap or {}
-    return {inst for inst, entry in sc.fmus.items() if str(swap.get(inst) or entry) in builder.FMUS + builder.FMUS3}
+def project_instances(fmus):
+    """The instances whose FMU ({instance: path}) is one of the project's own, of either FMI version, named in the
+    scenario or given by the path of a file built here (build.is_project_fmu)."""
+    return {inst for inst, path in fmus.items() if builder.is_project_fmu(path)}
 
 
-def reusable(sc, swap, fmus, parameters, first, mode="project", isolated=False, say=None):
+def reusable(sc, fmus, parameters, first, mode="project", isolated=False, say=None):
     """The instances a sweep's workers reset between runs (a frozenset of names). first: (settings, run
     options) of the sweep's first run, for the check; None when no run is left. isolated FMUs (in processes
     of their own) are made anew each run. say(message) tells why another tool's FMUs are not reset."""
@@ -31,7 +30,7 @@ def reusable(sc, swap, fmus, parameters, first, mode="project", isolated=False, 
         raise CosimError(f"reuse must be one of {', '.join(MODES)} (got {mode!r})")
     if mode == "none" or isolated or first is None:
         return frozenset()
-    own = project_instances(sc, swap) | {inst for inst, path in fmus.items() if builder.is_project_fmu(path)}
+    own = project_instances(fmus)
     if mode == "project" or own == set(sc.fmus):
         return frozenset(own)
     problem = check(sc, fmus, parameters, *first)

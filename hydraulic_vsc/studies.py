@@ -103,7 +103,7 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     fmus = api.resolve_fmus(sc, None, build_dir)
     points = grid(sc, {"stop_time": [stop_time]}, (warm + count) // 2 + 1, 0)
     keep = store.Keep(*path["keep"])
-    instances = frozenset(project_instances(sc)) if path["reuse"] == "project" else frozenset()
+    instances = frozenset(project_instances(fmus)) if path["reuse"] == "project" else frozenset()
     Path(out_dir, "runs").mkdir(parents=True, exist_ok=True)
     writer = ResultWriter(out_dir, list(points[0]), keep=keep)
     # the times in an array made before: a list of floats would grow the process by 32 bytes a run itself

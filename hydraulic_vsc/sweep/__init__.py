@@ -64,7 +64,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
-    instances = reusable(sc, swap, fmus, parameters, first, reuse, isolate or timeout is not None, say)
+    instances = reusable(sc, fmus, parameters, first, reuse, isolate or timeout is not None, say)
     tasks = ((i, sc, parameters, point, fmus, window, isolation, instances, keep) for i, point in enumerate(points)
              if i not in kept)
     backend = _backend(sc, fmus, dask, executor, workers, todo)

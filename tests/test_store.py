@@ -9,7 +9,7 @@ from hydraulic_vsc import api, store, sweep
 from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError, Results
 
-from test_sweep import short
+from test_sweep import resumed, short
 
 # values a float64 column must keep to the bit: signed zeros, subnormals, the extremes, a value that float32
 # cannot hold, pi's last bits
@@ -246,10 +246,7 @@ def test_resume_reads_the_parquet_table(tmp_path, fmu_dir):
                             keep=keep, progress=lambda done, total, row: ran.append(row["run"]))
         assert sorted(ran) == [0, 1, 2]
         assert store.read_results(tmp_path / rows[0]["file"]).names() == api.run(short(0.6), build_dir=fmu_dir).names()
-    ran.clear()
-    sweep.run(short(0.6), vary=GAINS, out_dir=tmp_path, build_dir=fmu_dir, workers=1, resume=True,
-              progress=lambda done, total, row: ran.append(row["run"]))
-    assert ran == []
+    assert resumed(short(0.6), tmp_path, fmu_dir, vary=GAINS) == []
 
 
 def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):

@@ -231,6 +231,14 @@ def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
     assert again[0]["controller.K_sigma"] == 2500.0 and again[0]["reaching_time_s"] != rows[0]["reaching_time_s"]
 
 
+def resumed(scenario, out_dir, fmu_dir, **options):
+    """The runs a --resume of the sweep in out_dir made again (on one worker), in the order they ended."""
+    ran = []
+    sweep.run(scenario, out_dir=out_dir, build_dir=fmu_dir, workers=1, resume=True,
+              progress=lambda done, total, row: ran.append(row["run"]), **options)
+    return ran
+
+
 def test_resume_refuses_runs_made_with_other_settings(tmp_path, fmu_dir):
     import shutil
     import zipfile
@@ -244,19 +252,13 @@ def test_resume_refuses_runs_made_with_other_settings(tmp_path, fmu_dir):
                            (dict(set={"plant.k_e": 150e3}), "parameter plant.k_e"),
                            (dict(swap={"plant": str(other)}), "FMU of plant")):
         with pytest.raises(CosimError, match=f"made with other settings \\({named}\\)"):
-            sweep.run(changed.pop("scenario", short(0.6)), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir,
-                      workers=1, resume=True, **changed)
-    ran = []
-    sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
-              progress=lambda done, total, row: ran.append(row["run"]))
-    assert ran == []   # the same settings: every run kept
+            resumed(changed.pop("scenario", short(0.6)), tmp_path / "s", fmu_dir, vary=gains, **changed)
+    assert resumed(short(0.6), tmp_path / "s", fmu_dir, vary=gains) == []   # the same settings: every run kept
     (tmp_path / "s" / sweep.COLUMNAR).write_text("damaged")   # newer than table.csv: the CSV one is read instead
-    sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
-              progress=lambda done, total, row: ran.append(row["run"]))
-    assert ran == []
+    assert resumed(short(0.6), tmp_path / "s", fmu_dir, vary=gains) == []
     (tmp_path / "s" / sweep.record.RECORD).write_text("{")
     with pytest.raises(CosimError, match="cannot read .*sweep.json"):
-        sweep.run(short(0.6), vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True)
+        resumed(short(0.6), tmp_path / "s", fmu_dir, vary=gains)
 
 
 def test_short_runs_go_to_the_workers_in_batches_and_give_one_process_rows(tmp_path, fmu_dir, monkeypatch):
@@ -302,24 +304,17 @@ def test_resume_knows_tables_by_content_numbers_by_value_and_kept_signals_in_any
     sc = short(0.6)
     sc.signals = {"controller.F_d": {"type": "table", "file": "fd.csv", "interpolation": "hold"}}
     sc.folder = tmp_path
-    gains, ran = {"controller.K_sigma": [1500.0, 2500.0]}, []
-
-    def again(scenario, **options):
-        ran.clear()
-        sweep.run(scenario, vary=gains, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1, resume=True,
-                  progress=lambda done, total, row: ran.append(row["run"]), **options)
-        return ran
+    gains = {"controller.K_sigma": [1500.0, 2500.0]}
     sweep.run(sc, vary=gains, set={"plant.beta": "7e8"}, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1,
               keep=store.Keep(["plant.F", "controller.u"]))
     # the same value written another way, the kept signals in another order: every run kept
-    assert again(sc, set={"plant.beta": 700000000.0}, keep=store.Keep(["controller.u", "plant.F"])) == []
+    assert resumed(sc, tmp_path / "s", fmu_dir, vary=gains, set={"plant.beta": 700000000.0},
+                   keep=store.Keep(["controller.u", "plant.F"])) == []
     table.write_text("time,value\n0,0\n0.1,3000\n")   # another reference in the same file
     with pytest.raises(CosimError, match=r"other settings \(table fd.csv\)"):
-        again(sc, set={"plant.beta": 7e8}, keep=store.Keep(["plant.F", "controller.u"]))
+        resumed(sc, tmp_path / "s", fmu_dir, vary=gains, set={"plant.beta": 7e8},
+                keep=store.Keep(["plant.F", "controller.u"]))
     # an SSP archive unpacks to a new folder at every load: its runs are resumed all the same
     archive = api.export_ssp(short(0.6), tmp_path / "system.ssp", build_dir=fmu_dir)
     sweep.run(str(archive), vary=gains, out_dir=tmp_path / "ssp", build_dir=fmu_dir, workers=1)
-    ran.clear()
-    sweep.run(str(archive), vary=gains, out_dir=tmp_path / "ssp", build_dir=fmu_dir, workers=1, resume=True,
-              progress=lambda done, total, row: ran.append(row["run"]))
-    assert ran == []
+    assert resumed(str(archive), tmp_path / "ssp", fmu_dir, vary=gains) == []

@@ -143,6 +143,33 @@ def test_a_stopped_client_then_resume_and_a_crashing_fmu(tmp_path, fmu_dir):
     assert "died each time it was tried" in rows[0]["error"]
 
 
+def test_a_batch_whose_worker_dies_has_its_runs_sent_alone_and_only_the_crashing_one_fails(tmp_path, monkeypatch):
+    """Short runs go several to a task; the batch holding the run that segfaults its worker fails on Dask (retried
+    once here, then KilledWorker), and its runs are sent again one at a time: that run fails, its batch's others
+    and every other run end ok."""
+    from hydraulic_vsc import yardstick
+    (tmp_path / "faulty").mkdir()
+    faulty = yardstick.build("Faulty", tmp_path / "faulty", HERE / "fmus_c")
+    crash = tmp_path / "crash.json"
+    modes = [0] * 60 + [4] + [0] * 20
+    crash.write_text(json.dumps({"fmus": {"f": str(faulty)}, "parameters": {"f.fail_at": 0.05}, "step": 0.01,
+                                 "stop_time": 0.2, "sweep": {"f.mode": modes}}))
+    sent = []
+    dispatch = remote.Dask._dispatch
+    monkeypatch.setattr(remote.Dask, "_dispatch", lambda self, tasks: sent.append([t[0] for t in tasks])
+                        or dispatch(self, tasks))
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
+    with cluster, distributed.Client(cluster) as client:
+        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client)
+    crasher = modes.index(4)
+    held = [batch for batch in sent if crasher in batch]
+    assert len(held[0]) > 1 and held[-1] == [crasher]   # first in a batch, then alone
+    assert all([i] in sent for i in held[0])             # each of its batch sent again alone
+    assert rows[crasher]["status"] == "failed" and "died each time it was tried" in rows[crasher]["error"]
+    assert [r["status"] for i, r in enumerate(rows) if i != crasher] == ["ok"] * (len(modes) - 1)
+
+
 def cli(*args, cwd):
     return subprocess.run([sys.executable, "-m", "hydraulic_vsc.cli", *args], capture_output=True, text=True,
                           cwd=cwd, timeout=300)

@@ -281,7 +281,7 @@ def test_a_worker_told_to_stop_runs_no_more_of_its_batch(fmu_dir):
     import signal
     import threading
     from hydraulic_vsc.master.results import _STOP
-    from hydraulic_vsc.sweep import execution
+    from hydraulic_vsc.sweep import batches, execution
     sc = short(600.0)   # about 3 s a run: the first is still going when the worker is told
     fmus = api.resolve_fmus(sc, None, fmu_dir)
     tasks = [(i, sc, dict(sc.parameters), {"controller.K_sigma": 1500.0 + i}, fmus, 1.0,
@@ -289,10 +289,10 @@ def test_a_worker_told_to_stop_runs_no_more_of_its_batch(fmu_dir):
     told = threading.Timer(0.8, execution._told_to_stop, (signal.SIGTERM, None))
     told.start()
     try:
-        done = execution.run_batch(tasks, budget=1e9)
+        done = batches.run_batch(tasks, budget=1e9)
     finally:
         told.cancel()
-        execution._TOLD.clear()
+        batches._TOLD.clear()
         _STOP.clear()
     # the run going is stopped, and it consumes the stop request: the rest of the batch is left by _TOLD
     assert [row["status"] for (row, _), _ in done] == [sweep.NOT_RUN] * 3

@@ -13,14 +13,14 @@ import multiprocessing
 import os
 import signal
 import threading
-import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
 from ..master import request_stop, stop_requested
 from ..master.results import _STOP
-from .table import NOT_RUN
+from . import batches
+from .table import NOT_RUN, not_run
 from .task import run_point
 
 AHEAD = 10_000   # runs started beyond the earliest unfinished one: bounds the rows the writer holds back
@@ -29,10 +29,6 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 class WorkerDied(Exception):
     """A worker process died (an FMU crashed it, or it was killed): the local pool cannot go on."""
-
-
-def not_run(index, why="interrupted"):
-    return {"run": index, "status": NOT_RUN, "error": why}
 
 
 class _Presses:
@@ -142,12 +138,8 @@ class InProcess:
     close = kill
 
 
-_TOLD = threading.Event()   # this worker was told to stop: the run in progress consumes its stop request,
-                            # so the rest of its batch is left by this
-
-
 def _told_to_stop(signum, frame):
-    _TOLD.set()
+    batches.told_to_stop()
     request_stop()
 
 
@@ -158,33 +150,6 @@ def _worker_start():
     for sig in SIGNALS:
         signal.signal(sig, _told_to_stop)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
-
-
-BATCH_S = 0.05    # a batch of short runs takes about this long in a worker
-MAX_BATCH = 32    # and holds at most this many runs
-
-
-def run_batch(tasks, budget=2 * BATCH_S):
-    """[(run_point's outcome, the run's wall time [s]) or None] of the tasks in turn: once a stop is asked, the
-    rest are not run; once the batch has taken `budget` seconds, the rest come back as None, to be sent again (a
-    run far slower than those before it holds back no others)."""
-    done, began = [], time.perf_counter()
-    for task in tasks:
-        if _TOLD.is_set() or stop_requested():
-            done.append(((not_run(task[0]), None), 0.0))
-        elif done and time.perf_counter() - began > budget:
-            done.append(None)
-        else:
-            start = time.perf_counter()
-            done.append((run_point(task), time.perf_counter() - start))
-    return done
-
-
-def _cancel(future):
-    """Cancel a future no executor runs, and tell its waiters (concurrent.futures.wait counts a cancelled
-    future as done only once it is notified, as an executor does)."""
-    if not future.done() and future.cancel():
-        future.set_running_or_notify_cancel()
 
 
 class _Futures:
@@ -202,88 +167,34 @@ class _Futures:
             raise WorkerDied(e) from None
 
 
-class Pool(_Futures):
-    """Local worker processes. spawn, not fork: a forked child would inherit the parent's loaded FMUs and
-    fmpy's logger state.
-
-    Short runs go to the workers in batches: handing a task to a worker and its row back costs about 0.7 ms
-    of CPU (pickling, queues, the pool's threads), as much as a run of one exchange step itself. A batch
-    holds as many runs as take BATCH_S, from the runs' mean time so far (one run a task until the first
-    ones are back; a run of 10 s of the paper's test, tens of ms, goes alone), and the runs a batch has not
-    reached after twice that come back and are sent again. Each run keeps a future of its own, so the sweep's
-    loop sees runs, not batches."""
+class Pool(batches.Batches, _Futures):
+    """Local worker processes, sent short runs in batches (batches.py). spawn, not fork: a forked child would
+    inherit the parent's loaded FMUs and fmpy's logger state."""
 
     def __init__(self, workers):
+        super().__init__(workers)
         self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                         initializer=_worker_start)
-        self.workers = workers
-        self.batch = 1          # runs a task carries
-        self.run_s = None       # a run's mean wall time, from the batches back
-        self.waiting = []       # (task, its future) not sent yet
-        self.sent = set()       # the pool's futures of the batches not back yet
-        self.returned = []      # (task, its future) a batch came back without (filled in the pool's thread)
-        self.stopped = False
 
-    @property
-    def slots(self):
-        return 2 * self.workers * self.batch   # a batch queued behind each one running keeps every worker busy
-
-    def submit(self, task):
-        future = Future()
-        self.waiting.append((task, future))
-        if len(self.waiting) >= self.batch:
-            self._send()
-        return future
-
-    def _send(self):
-        if not self.waiting:
-            return
-        batch, self.waiting = self.waiting, []
+    def _dispatch(self, tasks):
         old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)   # a worker started here inherits the mask
         try:
-            sent = self.pool.submit(run_batch, [task for task, _ in batch])
+            return self.pool.submit(batches.run_batch, tasks)
         except (BrokenProcessPool, RuntimeError) as e:   # a worker died since (RuntimeError: the pool shut down)
-            for _, f in batch:
-                if f.set_running_or_notify_cancel():
-                    f.set_exception(BrokenProcessPool(str(e)))
-            return
+            failed = Future()
+            failed.set_exception(BrokenProcessPool(str(e)))
+            return failed
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        self.sent.add(sent)
-        sent.add_done_callback(lambda done: self._back(done, batch))
 
-    def _back(self, sent, batch):
-        """A batch is back (in the pool's thread): each run's future gets its outcome, or the batch's error; the
-        runs it did not reach go back to be sent again."""
-        self.sent.discard(sent)
-        error = None if sent.cancelled() else sent.exception()
-        outcomes = [None] * len(batch) if sent.cancelled() or error else sent.result()
-        for (task, f), outcome in zip(batch, outcomes):
-            if sent.cancelled():
-                _cancel(f)
-            elif error:
-                if f.set_running_or_notify_cancel():
-                    f.set_exception(error)
-            elif outcome is None:
-                self.returned.append((task, f))
-            elif f.set_running_or_notify_cancel():
-                f.set_result(outcome[0])
-        times = [outcome[1] for outcome in outcomes if outcome is not None and outcome[1] > 0]
-        if times:
-            mean = sum(times) / len(times)
-            self.run_s = mean if self.run_s is None else 0.8 * self.run_s + 0.2 * mean
-            self.batch = max(1, min(MAX_BATCH, int(BATCH_S / max(self.run_s, 1e-6))))
+    def _failed(self, batch, error):
+        for _, f in batch:
+            batches.resolve(f, error=error)
 
-    def wait(self, futures, timeout):
-        while self.returned:   # sent again, or, once the sweep stops, not run
-            task, future = self.returned.pop()
-            if self.stopped:
-                _cancel(future)
-            else:
-                self.waiting.insert(0, (task, future))
-        if len(self.sent) < self.workers:   # a batch not full goes once a worker may be idle
-            self._send()
-        return super().wait(futures, timeout)
+    def _abort(self, sent):
+        for future in sent:   # batches not started (their runs' futures are cancelled with them)
+            future.cancel()
+        self._signal(signal.SIGTERM)
 
     def _signal(self, sig):
         for process in list(self.pool._processes.values()):
@@ -291,17 +202,6 @@ class Pool(_Futures):
                 os.kill(process.pid, sig)
             except (ProcessLookupError, AttributeError, TypeError):
                 pass
-
-    def interrupt(self, futures):
-        self.stopped = True   # the runs a batch comes back without from now on are not run (wait)
-        for _, future in self.waiting:   # not sent
-            _cancel(future)
-        self.waiting = []
-        while self.returned:
-            _cancel(self.returned.pop()[1])
-        for sent in list(self.sent):   # batches not started (their runs' futures are cancelled with them)
-            sent.cancel()
-        self._signal(signal.SIGTERM)
 
     def kill(self):
         self._signal(signal.SIGKILL)

@@ -18,6 +18,7 @@ import dataclasses
 import hashlib
 import importlib.metadata
 import ipaddress
+import itertools
 import os
 import pickle
 import socket
@@ -32,7 +33,8 @@ import numpy as np
 
 from .. import build as builder
 from ..master import CosimError, Results
-from .execution import not_run
+from . import batches
+from .table import not_run
 from .task import digest, run_point
 
 VERSION = importlib.metadata.version("hydraulic-vsc")
@@ -95,12 +97,14 @@ def connect(address, timeout=10, wait=60, security=None, warn=print):
     return client
 
 
-class Dask:
-    """The execution backend (execution.drive) of a distributed.Client."""
+class Dask(batches.Batches):
+    """The execution backend (execution.drive) of a distributed.Client. Short runs go in batches, as to the
+    local pool (batches.py): a task's cost to the client and the scheduler is paid once a batch. A batch
+    whose worker process dies (an FMU that crashes it) is retried by Dask, and once it has failed its runs
+    are sent again one at a time, each alone on the cluster: the run that crashes fails, the others do not."""
 
     def __init__(self, client, sc, fmus):
-        from distributed import wait
-        self.client, self.wait_for = client, wait
+        self.client = client
         self.me = identity()
         self.kernels = sorted({builder.kernel_of(p) for p in fmus.values()})
         for worker, theirs in client.run(identity).items():
@@ -111,38 +115,53 @@ class Dask:
         self.shared = [self._shared("fmu", Path(fmus[name]).read_bytes()) for name in self.instances]
         self.shared.append(self._shared("scenario", pickle.dumps(bundle(sc))))
         self.token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
-        self.slots = self._slots()
+        self.names = itertools.count()   # each batch's key
+        self.alone = []    # (task, its future) of batches that failed with their worker: sent one at a time
+        self.solo = None   # the Dask future of the one of them in flight
+        super().__init__(self._workers())
         self.checked = time.monotonic()
-        self.cancelled = False
 
     def _shared(self, kind, data):
         """A future of `data` on the cluster, keyed on its digest: sent to each worker once."""
         key = hashlib.sha256(data).hexdigest()
         return key, self.client.submit(_hold, data, key=f"hvsc-{kind}-{key}", pure=False)
 
-    def _slots(self):
-        return max(4, 2 * sum(self.client.nthreads().values()))   # a run queued behind each running one
+    def _workers(self):
+        return max(2, sum(self.client.nthreads().values()))
 
-    def submit(self, task):
-        index, _, parameters, point, _, window, isolation, reuse, keep = task
-        light = (index, parameters, point, window, isolation, reuse, keep, self.instances,
-                 [k for k, _ in self.shared], self.me, self.kernels)
-        return self.client.submit(remote_run, light, *[f for _, f in self.shared], key=f"hvsc-run-{self.token}-{index}",
-                                  pure=False)
+    def _dispatch(self, tasks):
+        runs = [(index, parameters, point, window, isolation, reuse, keep)
+                for index, _, parameters, point, _, window, isolation, reuse, keep in tasks]
+        context = self.instances, [k for k, _ in self.shared], self.me, self.kernels
+        return self.client.submit(remote_batch, runs, context, *[f for _, f in self.shared],
+                                  key=f"hvsc-runs-{self.token}-{next(self.names)}", pure=False)
+
+    def _failed(self, batch, error):
+        from distributed import KilledWorker
+        if isinstance(error, KilledWorker) and len(batch) > 1:
+            self.alone.extend(batch)
+            return
+        for _, f in batch:
+            batches.resolve(f, error=error)
+
+    def _lost(self, batch):
+        if self.stopped:
+            return super()._lost(batch)
+        for task, f in batch:   # cancelled by no one here: the client lost its scheduler
+            batches.resolve(f, (not_run(task[0], "lost with the Dask scheduler (cancelled)"), None))
 
     def wait(self, futures, timeout):
-        if self.cancelled:   # each one is finished or cancelled: distributed.wait would raise
-            return futures
         if time.monotonic() - self.checked > 2:   # workers come and go: keep them all busy
-            self.slots, self.checked = self._slots(), time.monotonic()
-        try:
-            return self.wait_for(futures, timeout=timeout, return_when="FIRST_COMPLETED").done
-        except TimeoutError:
-            return set()
+            self.workers, self.checked = self._workers(), time.monotonic()
+        while self.alone and self.stopped:
+            batches.cancel(self.alone.pop()[1])
+        if self.alone and (self.solo is None or self.solo.done()):
+            self.solo = self._post([self.alone.pop(0)])
+        return super().wait(futures, timeout)
 
     def outcome(self, future, index):
         from distributed import KilledWorker
-        if future.status == "cancelled":
+        if future.cancelled():
             return not_run(index), None
         try:
             row, packed = future.result()
@@ -153,15 +172,14 @@ class Dask:
             return not_run(index, f"lost with the Dask scheduler ({type(e).__name__})"), None
         return row, unpack(packed)
 
-    def interrupt(self, futures):
-        self.client.cancel(futures)
-        self.cancelled = True
+    def _abort(self, sent):
+        self.client.cancel(sent)
 
     def kill(self):
         pass
 
     def close(self):
-        self.client.cancel([f for _, f in self.shared])
+        self.client.cancel([f for _, f in self.shared] + list(self.sent))
 
 
 def _hold(data):
@@ -259,16 +277,19 @@ def _scenario(home, key, data):
     return _SCENARIOS[key]
 
 
-def remote_run(light, *shared):
-    """One run on a Dask worker: the FMUs and scenario from the shared futures, the row and packed columns
-    back."""
-    index, parameters, point, window, isolation, reuse, keep, instances, keys, client, kernels = light
+def remote_batch(runs, context, *shared):
+    """A batch of runs on a Dask worker (batches.run_batch): the FMUs and scenario from the shared futures,
+    each run's row and packed columns back."""
+    instances, keys, client, kernels = context
     why = mismatch(identity(), client, kernels)
     if why:   # a worker that joined after the sweep's check
         raise CosimError(f"this Dask worker {why}")
     home = _home()
     fmus = {name: _stored(home / "fmus", key, data, ".fmu") for name, key, data in zip(instances, keys, shared)}
     sc = _scenario(home, keys[-1], shared[-1])
-    row, results = run_point((index, sc, parameters, point, fmus, window, isolation, reuse, keep))
-    return row, pack(results)
 
+    def run(light):
+        index, parameters, point, window, isolation, reuse, keep = light
+        row, results = run_point((index, sc, parameters, point, fmus, window, isolation, reuse, keep))
+        return row, pack(results)
+    return batches.run_batch(runs, run=run)

@@ -20,6 +20,11 @@ RUNS = "runs"
 NOT_RUN = "not run"   # the status of a run that was interrupted: --resume runs it again
 
 
+def not_run(index, why="interrupted"):
+    """The row of a run that was not run (or not to its end): --resume runs it again."""
+    return {"run": index, "status": NOT_RUN, "error": why}
+
+
 def run_status(results):
     """A finished run's status in the table: "ok", or "ok (stopped by INSTANCE at t = T s)" when an FMU
     asked to end the simulation (a normal end: FMI 2.0's fmi2Terminated, FMI 3.0's terminateSimulation)."""

@@ -136,11 +136,11 @@ def test_a_stopped_client_then_resume_and_a_crashing_fmu(tmp_path, fmu_dir):
         # with --isolate the crash kills the FMU's own process on the worker: that run fails, the others not
         rows, _ = sweep.run(str(crash), out_dir=tmp_path / "isolated", dask=client, isolate=True)
         assert [r["status"] for r in rows] == ["ok", "failed", "ok"] and "SIGSEGV" in rows[1]["error"]
-        # without it the worker dies: retried once, then failed. Alone, as Dask counts a death against every run
-        # the worker holds, queued ones too (docs/CLUSTERS.md)
-        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client, vary={"f.mode": [4]})
-    assert [r["status"] for r in rows] == ["failed"]
-    assert "died each time it was tried" in rows[0]["error"]
+        # without it the worker dies: retried once, then failed, and sent alone, retried once, failed. Dask counts
+        # the death against every run the worker held, queued ones too: those are sent alone and end ok
+        rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client)
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert "died each time it was tried" in rows[1]["error"]
 
 
 def test_a_batch_whose_worker_dies_has_its_runs_sent_alone_and_only_the_crashing_one_fails(tmp_path, monkeypatch):

@@ -99,9 +99,10 @@ def connect(address, timeout=10, wait=60, security=None, warn=print):
 
 class Dask(batches.Batches):
     """The execution backend (execution.drive) of a distributed.Client. Short runs go in batches, as to the
-    local pool (batches.py): a task's cost to the client and the scheduler is paid once a batch. A batch
-    whose worker process dies (an FMU that crashes it) is retried by Dask, and once it has failed its runs
-    are sent again one at a time, each alone on the cluster: the run that crashes fails, the others do not."""
+    local pool (batches.py): a task's cost to the client and the scheduler is paid once a batch. A task whose
+    worker process dies (an FMU that crashes it) is retried by Dask, and once it has failed its runs are sent
+    again one at a time, each alone on the cluster (Dask counts a death against every task the worker held,
+    queued ones too): a run is recorded failed only once it has failed alone."""
 
     def __init__(self, client, sc, fmus):
         self.client = client
@@ -118,6 +119,7 @@ class Dask(batches.Batches):
         self.names = itertools.count()   # each batch's key
         self.alone = []    # (task, its future) of batches that failed with their worker: sent one at a time
         self.solo = None   # the Dask future of the one of them in flight
+        self.tried_alone = set()   # the runs' futures sent alone
         super().__init__(self._workers())
         self.checked = time.monotonic()
 
@@ -138,7 +140,7 @@ class Dask(batches.Batches):
 
     def _failed(self, batch, error):
         from distributed import KilledWorker
-        if isinstance(error, KilledWorker) and len(batch) > 1:
+        if isinstance(error, KilledWorker) and batch[0][1] not in self.tried_alone:
             self.alone.extend(batch)
             return
         for _, f in batch:
@@ -156,7 +158,9 @@ class Dask(batches.Batches):
         while self.alone and self.stopped:
             batches.cancel(self.alone.pop()[1])
         if self.alone and (self.solo is None or self.solo.done()):
-            self.solo = self._post([self.alone.pop(0)])
+            task, future = self.alone.pop(0)
+            self.tried_alone.add(future)
+            self.solo = self._post([(task, future)])
         return super().wait(futures, timeout)
 
     def outcome(self, future, index):

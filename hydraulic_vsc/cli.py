@@ -166,19 +166,21 @@ def cmd_sweep(args):
     finally:
         if client:
             client.close()
+    counts, lines = sweep_summary.of_table(table)
+    total = sum(counts.values())
+    failed = sum(n for status, n in counts.items() if not sweep.succeeded(status))
     for r in rows:
         print(f"hydraulic-vsc: run {r['run']} {r['status']}: {r['error']}", file=sys.stderr)
+    if failed > len(rows):
+        print(f"hydraulic-vsc: and {failed - len(rows)} more runs not ok (their rows are in {table})", file=sys.stderr)
     if cleared:
         print(f"removed the earlier sweep in {args.out_dir} ({cleared})")
-    counts, lines = sweep_summary.of_table(table)
     if args.resume:
-        lines.insert(0, f"resumed: ran {ran[0]}, kept {sum(counts.values()) - ran[0]} done before")
+        lines.insert(0, f"resumed: ran {ran[0]}, kept {total - ran[0]} done before")
     print("\n".join(lines))
     print(f"table in {table}")
     if args.plot:
         print(f"wrote {sweep.plot(table, args.plot, title=args.scenario or BASELINE)}")
-    total = sum(counts.values())
-    failed = sum(n for status, n in counts.items() if not sweep.succeeded(status))
     if failed:
         raise RunFailed(f"{failed} of {total} runs failed (see {table})", None)
 

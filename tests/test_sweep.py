@@ -318,3 +318,24 @@ def test_resume_knows_tables_by_content_numbers_by_value_and_kept_signals_in_any
     archive = api.export_ssp(short(0.6), tmp_path / "system.ssp", build_dir=fmu_dir)
     sweep.run(str(archive), vary=gains, out_dir=tmp_path / "ssp", build_dir=fmu_dir, workers=1)
     assert resumed(str(archive), tmp_path / "ssp", fmu_dir, vary=gains) == []
+
+
+def test_a_sweep_of_runs_not_ok_holds_a_few_rows_and_the_command_line_counts_the_rest(tmp_path, fmu_dir,
+                                                                                    monkeypatch, capsys):
+    from hydraulic_vsc import cli
+    monkeypatch.setattr(sweep, "SHOWN", 2)
+    gains = {"controller.K_sigma": [1000.0 + 100 * k for k in range(5)]}
+    rows, table = sweep.run(short(0.05), vary=gains, out_dir=tmp_path / "api", build_dir=fmu_dir, workers=1,
+                            keep_rows=False)   # over before the step: no metrics, a status not ok
+    assert len(rows) == 2 and [r["status"] for r in sweep.read_table(table)] == ["no metrics"] * 5
+    sc = json.loads((api.load_scenario().folder / "baseline.json").read_text())
+    sc.update(signals={"controller.F_d": {"type": "step", "time": 0.1, "initial": 0.0, "final": 1000.0}},
+              parameters={"plant.valve_dynamics": False}, stop_time=0.05, sweep=gains)
+    (tmp_path / "sc.json").write_text(json.dumps(sc))
+    status = cli.main(["sweep", str(tmp_path / "sc.json"), "--build-dir", str(fmu_dir), "--workers", "1",
+                       "--out-dir", str(tmp_path / "cli")])
+    errors = capsys.readouterr().err.splitlines()
+    shown = [line for line in errors if line.startswith("hydraulic-vsc: run ") and " no metrics: " in line]
+    assert status == 1 and len(shown) == 2
+    assert f"hydraulic-vsc: and 3 more runs not ok (their rows are in {tmp_path / 'cli' / 'table.csv'})" in errors
+    assert errors[-1].startswith("hydraulic-vsc: run failed: 5 of 5 runs failed")

@@ -28,6 +28,9 @@ from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_
                     run_status, succeeded)
 
 
+SHOWN = 20   # the rows not ok that a sweep returns with keep_rows=False
+
+
 def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None, build_dir="build",
         window=1.0, progress=None, names=None, scale=None, sample=0, seed=0, executor=None, resume=False,
         isolate=False, timeout=None, feedthrough=None, tolerance=None, dask=None, keep_rows=True,
@@ -42,7 +45,8 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     runs were made with the same settings (record.py; CosimError if not).
     isolate, timeout: as for api.run, in every run: an FMU that crashes or hangs fails its run, not the sweep.
     feedthrough, tolerance: as for api.run.
-    keep_rows: False returns only the rows not ok (a large sweep's rows are in the table; see tally).
+    keep_rows: False returns only the rows not ok, at most SHOWN of them (a large sweep's rows are in the table,
+    see tally: a study of 10^6 runs that all fail holds no 10^6 rows).
     writer: the class that writes the runs and the table (table.ResultWriter's interface).
     reuse: "project" (default) resets the project's FMUs' instances between a worker's runs (fmi2Reset) instead
     of making new ones, "all" the other FMUs' too once a check finds a run after a reset equal to a fresh one
@@ -72,7 +76,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
 
     def each(row):
         ended[0] += 1
-        if keep_rows or not succeeded(row["status"]):
+        if keep_rows or (not succeeded(row["status"]) and len(rows) < SHOWN):
             rows.append(row)
         if progress:
             progress(ended[0], total, row)

@@ -4,7 +4,7 @@ send them this way.
 
 Handing a task to a worker and its row back costs about as much as a run of a few exchange steps itself
 (pickling, queues, threads; on Dask the scheduler's bookkeeping too). A batch holds as many runs as take
-BATCH_S, from the runs' mean time so far (one run a task until the first ones are back; a run of 10 s of the
+the backend's batch_s, from the runs' mean time so far (one run a task until the first ones are back; a run of 10 s of the
 paper's test, tens of ms, goes alone), and the runs a batch has not reached after twice that come back and are
 sent again, so a run far slower than those before it holds back no others.
 """
@@ -64,6 +64,8 @@ class Batches:
     subclass gives `_dispatch(tasks)` (a future of run_batch's list, with add_done_callback), `_failed(batch,
     error)` (what a batch's error does to its runs), `_abort(sent)` (the batches sent, on a stop) and keeps
     `workers` (the tasks that run at once) up to date."""
+    batch_s = BATCH_S   # the time a batch takes in a worker [s]
+
     def __init__(self, workers):
         self.workers = workers
         self.batch = 1          # runs a task carries
@@ -117,7 +119,7 @@ class Batches:
         if times:
             mean = sum(times) / len(times)
             self.run_s = mean if self.run_s is None else 0.8 * self.run_s + 0.2 * mean
-            self.batch = max(1, min(MAX_BATCH, int(BATCH_S / max(self.run_s, 1e-6))))
+            self.batch = max(1, min(MAX_BATCH, int(self.batch_s / max(self.run_s, 1e-6))))
 
     def _lost(self, batch):
         """A batch cancelled: its runs are not run."""

@@ -63,9 +63,9 @@ def _cluster(folder, workers):
     return client, processes
 
 
-def lines(build_dir="build", runs=100, long_runs=10_000, stop_time=0.3):
+def lines(build_dir="build", runs=100, long_runs=10_000, stop_time=0.3, paper_runs=60):
     """The report's lines, each as soon as it is measured; every executor is warmed first (workers started,
-    FMUs sent and opened)."""
+    FMUs sent and opened). Then `paper_runs` runs of 10 s, the length of the paper's test."""
     import multiprocessing
     from ..bench import cpu
     builder.ensure_built(build_dir)
@@ -80,13 +80,16 @@ def lines(build_dir="build", runs=100, long_runs=10_000, stop_time=0.3):
         try:
             for label, how in where.items():
                 _timed(out / "warm", build_dir, 10, stop_time, **how)
-            base = None
-            for label, how in where.items():
-                wall, cpu_s = _timed(out / label.replace(" ", "_"), build_dir, runs, stop_time, **how)
-                base = base or runs / wall
-                yield (f"  {label:<26} {runs / wall:7.2f} runs/s ({runs / wall / base:.2f}x the local pool); "
-                       f"client CPU {cpu_s / runs * 1e3:.2f} ms a run, so one client feeds about "
-                       f"{wall / cpu_s * (2 if '2' in label else 1):.0f} workers of these runs")
+            for n, stop in ((runs, stop_time), (paper_runs, 10.0)):
+                if stop != stop_time:
+                    yield f"{n} runs of `{SCENARIO}` of {stop:g} s:"
+                base = None
+                for label, how in where.items():
+                    wall, cpu_s = _timed(out / f"{label.replace(' ', '_')}-{stop:g}", build_dir, n, stop, **how)
+                    base = base or n / wall
+                    yield (f"  {label:<26} {n / wall:7.2f} runs/s ({n / wall / base:.2f}x the local pool); "
+                           f"client CPU {cpu_s / n * 1e3:.2f} ms a run, so one client feeds about "
+                           f"{wall / cpu_s * (2 if '2' in label else 1):.0f} workers of these runs")
             yield f"the client over {long_runs} runs of 3 steps on 2 Dask workers (resident memory, peak so far):"
             marks = []
             start = rss()

@@ -104,6 +104,8 @@ class Dask(batches.Batches):
     again one at a time, each alone on the cluster (Dask counts a death against every task the worker held,
     queued ones too): a run is recorded failed only once it has failed alone."""
 
+    batch_s = 0.5   # a task costs the client 2-4 ms of CPU, several times the local pool's 0.7: larger batches
+
     def __init__(self, client, sc, fmus):
         self.client = client
         self.me = identity()
@@ -134,7 +136,7 @@ class Dask(batches.Batches):
     def _dispatch(self, tasks):
         runs = [(index, parameters, point, window, isolation, reuse, keep)
                 for index, _, parameters, point, _, window, isolation, reuse, keep in tasks]
-        context = self.instances, [k for k, _ in self.shared], self.me, self.kernels
+        context = self.instances, [k for k, _ in self.shared], self.me, self.kernels, 2 * self.batch_s
         return self.client.submit(remote_batch, runs, context, *[f for _, f in self.shared],
                                   key=f"hvsc-runs-{self.token}-{next(self.names)}", pure=False)
 
@@ -284,7 +286,7 @@ def _scenario(home, key, data):
 def remote_batch(runs, context, *shared):
     """A batch of runs on a Dask worker (batches.run_batch): the FMUs and scenario from the shared futures,
     each run's row and packed columns back."""
-    instances, keys, client, kernels = context
+    instances, keys, client, kernels, budget = context
     why = mismatch(identity(), client, kernels)
     if why:   # a worker that joined after the sweep's check
         raise CosimError(f"this Dask worker {why}")
@@ -296,4 +298,4 @@ def remote_batch(runs, context, *shared):
         index, parameters, point, window, isolation, reuse, keep = light
         row, results = run_point((index, sc, parameters, point, fmus, window, isolation, reuse, keep))
         return row, pack(results)
-    return batches.run_batch(runs, run=run)
+    return batches.run_batch(runs, budget, run)

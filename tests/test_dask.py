@@ -136,17 +136,17 @@ def test_a_stopped_client_then_resume_and_a_crashing_fmu(tmp_path, fmu_dir):
         # with --isolate the crash kills the FMU's own process on the worker: that run fails, the others not
         rows, _ = sweep.run(str(crash), out_dir=tmp_path / "isolated", dask=client, isolate=True)
         assert [r["status"] for r in rows] == ["ok", "failed", "ok"] and "SIGSEGV" in rows[1]["error"]
-        # without it the worker dies: retried once, then failed, and sent alone, retried once, failed. Dask counts
-        # the death against every run the worker held, queued ones too: those are sent alone and end ok
+        # without it the worker dies: retried once, then made again with --isolate, which fails it alone. Dask
+        # counts the death against every run the worker held, queued ones too: those are made again and end ok
         rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client)
-    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
-    assert "died each time it was tried" in rows[1]["error"]
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"] and "SIGSEGV" in rows[1]["error"]
 
 
-def test_a_batch_whose_worker_dies_has_its_runs_sent_alone_and_only_the_crashing_one_fails(tmp_path, monkeypatch):
+def test_a_batch_whose_worker_dies_has_its_runs_made_again_isolated_and_only_the_crashing_one_fails(tmp_path,
+                                                                                                  monkeypatch):
     """Short runs go several to a task; the batch holding the run that segfaults its worker fails on Dask (retried
-    once here, then KilledWorker), and its runs are sent again one at a time: that run fails, its batch's others
-    and every other run end ok."""
+    once here, then KilledWorker), and its runs are made again one a task, each FMU in a process of its own: that
+    run fails with its signal, its batch's others and every other run end ok."""
     from hydraulic_vsc import yardstick
     (tmp_path / "faulty").mkdir()
     faulty = yardstick.build("Faulty", tmp_path / "faulty", HERE / "fmus_c")
@@ -156,17 +156,17 @@ def test_a_batch_whose_worker_dies_has_its_runs_sent_alone_and_only_the_crashing
                                  "stop_time": 0.2, "sweep": {"f.mode": modes}}))
     sent = []
     dispatch = remote.Dask._dispatch
-    monkeypatch.setattr(remote.Dask, "_dispatch", lambda self, tasks: sent.append([t[0] for t in tasks])
-                        or dispatch(self, tasks))
+    monkeypatch.setattr(remote.Dask, "_dispatch", lambda self, tasks: sent.append(
+        [(t[0], t[6]["isolate"]) for t in tasks]) or dispatch(self, tasks))
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
     with cluster, distributed.Client(cluster) as client:
         rows, _ = sweep.run(str(crash), out_dir=tmp_path / "crash", dask=client)
     crasher = modes.index(4)
-    held = [batch for batch in sent if crasher in batch]
-    assert len(held[0]) > 1 and held[-1] == [crasher]   # first in a batch, then alone
-    assert all([i] in sent for i in held[0])             # each of its batch sent again alone
-    assert rows[crasher]["status"] == "failed" and "died each time it was tried" in rows[crasher]["error"]
+    held = [batch for batch in sent if (crasher, False) in batch]
+    assert len(held) == 1 and len(held[0]) > 1   # in a batch
+    assert all([(i, True)] in sent for i, _ in held[0])   # then each of its runs alone, isolated
+    assert rows[crasher]["status"] == "failed" and "SIGSEGV" in rows[crasher]["error"]
     assert [r["status"] for i, r in enumerate(rows) if i != crasher] == ["ok"] * (len(modes) - 1)
 
 

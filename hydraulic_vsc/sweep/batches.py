@@ -4,8 +4,8 @@ send them this way.
 
 Handing a task to a worker and its row back costs about as much as a run of a few exchange steps itself
 (pickling, queues, threads; on Dask the scheduler's bookkeeping too). A batch holds as many runs as take
-the backend's batch_s, from the runs' mean time so far (one run a task until the first ones are back; a run of 10 s of the
-paper's test, tens of ms, goes alone), and the runs a batch has not reached after twice that come back and are
+the backend's batch_s, from the runs' mean time so far (one run a task until the first ones are back; on the local pool, whose
+batch_s is 50 ms, a run of 10 s of the paper's test, tens of ms, goes alone), and the runs a batch has not reached after twice that come back and are
 sent again, so a run far slower than those before it holds back no others.
 """
 import threading
@@ -63,7 +63,7 @@ class Batches:
     """The runs' side of a backend that sends batches (submit, wait, interrupt of execution.drive's backends): a
     subclass gives `_dispatch(tasks)` (a future of run_batch's list, with add_done_callback), `_failed(batch,
     error)` (what a batch's error does to its runs), `_abort(sent)` (the batches sent, on a stop) and keeps
-    `workers` (the tasks that run at once) up to date."""
+    `workers` (the tasks that run at once) up to date; it may change `_lost(batch)` (a batch cancelled)."""
     batch_s = BATCH_S   # the time a batch takes in a worker [s]
 
     def __init__(self, workers):
@@ -98,8 +98,7 @@ class Batches:
         return sent
 
     def _back(self, sent, batch):
-        """A batch is back (in a callback's thread): each run's future gets its outcome, or the batch's error; the
-        runs it did not reach go back to be sent again."""
+        """A batch is back (in a callback's thread): each run's future gets its outcome, or the batch's error."""
         self.sent.discard(sent)
         try:
             if sent.cancelled():
@@ -110,6 +109,11 @@ class Batches:
             error = e
         if error is not None:
             return self._failed(batch, error)
+        self._deliver(batch, outcomes)
+
+    def _deliver(self, batch, outcomes):
+        """Each run's future its outcome (run_batch's list); the runs the batch did not reach go back to be sent
+        again."""
         for (task, f), outcome in zip(batch, outcomes):
             if outcome is None:
                 self.returned.append((task, f))

@@ -145,7 +145,7 @@ def _told_to_stop(signum, frame):
 
 def _worker_start():
     """A local worker process: SIGINT and SIGTERM ask its run to stop, and the rest of its batch not to run (see
-    the module's docstring); they were blocked from its start (Pool.submit) so that none finds it without these
+    the module's docstring); they were blocked from its start (Pool._dispatch) so that none finds it without these
     handlers."""
     for sig in SIGNALS:
         signal.signal(sig, _told_to_stop)

@@ -7,9 +7,9 @@ A worker needs only this project installed, in the client's version. Everything 
 - the scenario, with every file it names (signal and input tables), the same way;
 - the runs' rows and columns back to the client (compressed when that pays), which writes runs/ and the
   table (table.ResultWriter), so --resume needs only the client's disk.
-A worker lost mid-sweep has its runs done by the others (Dask reschedules them); a run whose FMU kills the
-worker process is retried by Dask up to distributed.scheduler.allowed-failures times (3 by default) and
-then recorded as failed, and the sweep goes on.
+A worker lost mid-sweep has its runs done by the others (Dask reschedules them); a task whose FMU kills the
+worker process is retried by Dask up to distributed.scheduler.allowed-failures times (3 by default), then
+its runs are made again with each FMU in a process of its own (see Dask), and the sweep goes on.
 
 Dask runs whatever is pickled to it: a scheduler reachable by others must use TLS (tls://, with
 distributed's Security), see connect().
@@ -39,6 +39,8 @@ from .task import digest, run_point
 
 VERSION = importlib.metadata.version("hydraulic-vsc")
 ABI = sysconfig.get_config_var("EXT_SUFFIX").strip(".").rsplit(".", 1)[0]   # cpython-311-x86_64-linux-gnu
+ISOLATED_TRIES = 3   # a run made isolated whose worker still dies under it (of another task's run) is sent again
+FETCH_S = 0.5    # the first try to fetch a finished batch's results [s]; each next one twice as long, up to 10
 
 
 def identity():
@@ -100,11 +102,16 @@ def connect(address, timeout=10, wait=60, security=None, warn=print):
 class Dask(batches.Batches):
     """The execution backend (execution.drive) of a distributed.Client. Short runs go in batches, as to the
     local pool (batches.py): a task's cost to the client and the scheduler is paid once a batch. A task whose
-    worker process dies (an FMU that crashes it) is retried by Dask, and once it has failed its runs are sent
-    again one at a time, each alone on the cluster (Dask counts a death against every task the worker held,
-    queued ones too): a run is recorded failed only once it has failed alone."""
+    worker process dies (an FMU that crashes it) is retried by Dask, and once it has failed its runs are made
+    again one a task, each FMU in a process of its own on the worker (api.run's isolate, which gives the same
+    numbers): the run that crashes fails with what killed its FMU, the others end as they would have, and no
+    worker dies of them again. Dask counts a death against every task the worker held, queued ones too: a run
+    is recorded failed with its worker only after ISOLATED_TRIES tries so.
 
-    batch_s = 0.5   # a task costs the client 2-4 ms of CPU, several times the local pool's 0.7: larger batches
+    A finished batch's results are fetched in the sweep's thread, each fetch within a time that doubles at
+    each try: a fetch can wait for a lost worker's results to be made again, and Dask's callback thread, which
+    tells every future's end, cancellations too, must not wait on it."""
+    batch_s = 0.5   # a task costs the client 2-4 ms of CPU, several times the local pool's 0.7 ms: larger batches
 
     def __init__(self, client, sc, fmus):
         self.client = client
@@ -118,10 +125,10 @@ class Dask(batches.Batches):
         self.shared = [self._shared("fmu", Path(fmus[name]).read_bytes()) for name in self.instances]
         self.shared.append(self._shared("scenario", pickle.dumps(bundle(sc))))
         self.token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
-        self.names = itertools.count()   # each batch's key
-        self.alone = []    # (task, its future) of batches that failed with their worker: sent one at a time
-        self.solo = None   # the Dask future of the one of them in flight
-        self.tried_alone = set()   # the runs' futures sent alone
+        self.batch_number = itertools.count()   # in each batch's key
+        self.again = []      # (task, its future) of tasks that failed with their worker, to be made isolated
+        self.isolated = {}   # a run's index -> the times it was sent isolated
+        self.fetching = []   # [a finished batch's future, its runs, the tries to fetch its results]
         super().__init__(self._workers())
         self.checked = time.monotonic()
 
@@ -138,15 +145,39 @@ class Dask(batches.Batches):
                 for index, _, parameters, point, _, window, isolation, reuse, keep in tasks]
         context = self.instances, [k for k, _ in self.shared], self.me, self.kernels, 2 * self.batch_s
         return self.client.submit(remote_batch, runs, context, *[f for _, f in self.shared],
-                                  key=f"hvsc-runs-{self.token}-{next(self.names)}", pure=False)
+                                  key=f"hvsc-runs-{self.token}-{next(self.batch_number)}", pure=False)
+
+    def _back(self, sent, batch):
+        if sent.status == "finished":   # fetched in wait
+            self.fetching.append([sent, batch, 0])
+            self.sent.discard(sent)
+        else:
+            super()._back(sent, batch)
+
+    def _fetch(self):
+        for item in list(self.fetching):
+            sent, batch, tries = item
+            try:
+                outcomes = sent.result(timeout=min(FETCH_S * 2 ** tries, 10.0))
+            except TimeoutError:
+                item[2] += 1
+                return   # the others at the next wait: one wait at most holds the sweep's loop
+            except BaseException as e:
+                self.fetching.remove(item)
+                self._failed(batch, e)
+                continue
+            self.fetching.remove(item)
+            self._deliver(batch, outcomes)
 
     def _failed(self, batch, error):
         from distributed import KilledWorker
-        if isinstance(error, KilledWorker) and batch[0][1] not in self.tried_alone:
-            self.alone.extend(batch)
-            return
-        for _, f in batch:
-            batches.resolve(f, error=error)
+        for task, f in batch:
+            if self.stopped:
+                batches.cancel(f)
+            elif isinstance(error, KilledWorker) and self.isolated.get(task[0], 0) < ISOLATED_TRIES:
+                self.again.append((task, f))
+            else:
+                batches.resolve(f, error=error)
 
     def _lost(self, batch):
         if self.stopped:
@@ -157,12 +188,19 @@ class Dask(batches.Batches):
     def wait(self, futures, timeout):
         if time.monotonic() - self.checked > 2:   # workers come and go: keep them all busy
             self.workers, self.checked = self._workers(), time.monotonic()
-        while self.alone and self.stopped:
-            batches.cancel(self.alone.pop()[1])
-        if self.alone and (self.solo is None or self.solo.done()):
-            task, future = self.alone.pop(0)
-            self.tried_alone.add(future)
-            self.solo = self._post([(task, future)])
+        if self.stopped:   # what waits to be made again or fetched is not run (filled in the callback thread)
+            while self.again:
+                batches.cancel(self.again.pop()[1])
+            while self.fetching:
+                sent, batch, _ = self.fetching.pop()
+                self._lost(batch)
+                self.client.cancel([sent])
+        else:
+            self._fetch()
+            while self.again:
+                task, future = self.again.pop(0)
+                self.isolated[task[0]] = self.isolated.get(task[0], 0) + 1
+                self._post([(isolated(task), future)])
         return super().wait(futures, timeout)
 
     def outcome(self, future, index):
@@ -185,7 +223,13 @@ class Dask(batches.Batches):
         pass
 
     def close(self):
-        self.client.cancel([f for _, f in self.shared] + list(self.sent))
+        self.client.cancel([f for _, f in self.shared] + list(self.sent) + [item[0] for item in self.fetching])
+
+
+def isolated(task):
+    """The sweep task with each FMU in a process of its own (api.run's isolate), its instances made anew."""
+    index, sc, parameters, point, fmus, window, isolation, reuse, keep = task
+    return index, sc, parameters, point, fmus, window, {**isolation, "isolate": True}, frozenset(), keep
 
 
 def _hold(data):

@@ -25,7 +25,7 @@ import socket
 import sysconfig
 import time
 import zlib
-from concurrent.futures import CancelledError
+from concurrent.futures import CancelledError, Future
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -129,6 +129,7 @@ class Dask(batches.Batches):
         self.again = []      # (task, its future) of tasks that failed with their worker, to be made isolated
         self.isolated = {}   # a run's index -> the times it was sent isolated
         self.fetching = []   # [a finished batch's future, its runs, the tries to fetch its results]
+        self.wake = Future()
         super().__init__(self._workers())
         self.checked = time.monotonic()
 
@@ -148,9 +149,12 @@ class Dask(batches.Batches):
                                   key=f"hvsc-runs-{self.token}-{next(self.batch_number)}", pure=False)
 
     def _back(self, sent, batch):
-        if sent.status == "finished":   # fetched in wait
+        if sent.status == "finished":   # fetched in wait, which this wakes
             self.fetching.append([sent, batch, 0])
             self.sent.discard(sent)
+            wake = self.wake
+            if not wake.done():
+                wake.set_result(None)
         else:
             super()._back(sent, batch)
 
@@ -188,6 +192,7 @@ class Dask(batches.Batches):
     def wait(self, futures, timeout):
         if time.monotonic() - self.checked > 2:   # workers come and go: keep them all busy
             self.workers, self.checked = self._workers(), time.monotonic()
+        self.wake = Future()   # before the fetch: a batch finished after it wakes this wait
         if self.stopped:   # what waits to be made again or fetched is not run (filled in the callback thread)
             while self.again:
                 batches.cancel(self.again.pop()[1])
@@ -201,7 +206,7 @@ class Dask(batches.Batches):
                 task, future = self.again.pop(0)
                 self.isolated[task[0]] = self.isolated.get(task[0], 0) + 1
                 self._post([(isolated(task), future)])
-        return super().wait(futures, timeout)
+        return super().wait([*futures, self.wake], timeout) - {self.wake}
 
     def outcome(self, future, index):
         from distributed import KilledWorker

@@ -4,9 +4,10 @@ send them this way.
 
 Handing a task to a worker and its row back costs about as much as a run of a few exchange steps itself
 (pickling, queues, threads; on Dask the scheduler's bookkeeping too). A batch holds as many runs as take
-the backend's batch_s, from the runs' mean time so far (one run a task until the first ones are back; on the local pool, whose
-batch_s is 50 ms, a run of 10 s of the paper's test, tens of ms, goes alone), and the runs a batch has not reached after twice that come back and are
-sent again, so a run far slower than those before it holds back no others.
+the backend's batch_s, from the runs' mean time so far (one run a task until the first ones are back; on
+the local pool, whose batch_s is 50 ms, a run of 10 s of the paper's test, tens of ms, goes alone), and the
+runs a batch has not reached after twice that come back and are sent again, so a run far slower than those
+before it holds back no others.
 """
 import threading
 import time

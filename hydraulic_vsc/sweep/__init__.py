@@ -147,7 +147,7 @@ def plot(table, path, title=""):
     """F and sigma against time for every successful run of a sweep table (CSV or Parquet) that kept them."""
     from ..analysis import plots
     table = Path(table)
-    rows = store.read_table(table) if table.suffix == store.SUFFIX else read_table(table)
+    rows = list(store.rows_of(table))
     if not rows or not {"status", "file"} <= set(rows[0]):
         raise CosimError(f"{table} is not a sweep table of this tool (columns run, ..., status, ..., file)")
     axes = axes_of(rows)

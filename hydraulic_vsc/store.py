@@ -199,6 +199,14 @@ def current_table(out_dir):
     return path if path.is_file() else None
 
 
+def _present_table(out_dir):
+    """current_table's path; CosimError if out_dir has no sweep table."""
+    table = current_table(out_dir)
+    if table is None:
+        raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
+    return table
+
+
 def _cell(text):
     """A CSV table's cell as read back: a number as a float, an empty cell None, else the text."""
     if text == "" or text is None:
@@ -242,9 +250,7 @@ def sweep_table(out_dir, columns=None, runs=None):
     import pyarrow.compute as pc
     import pyarrow.csv
     import pyarrow.parquet as pq
-    table = current_table(out_dir)
-    if table is None:
-        raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
+    table = _present_table(out_dir)
     read = pq.read_table if table.suffix == SUFFIX else pyarrow.csv.read_csv
     whole = _read(table, "sweep table", read)
     names = whole.column_names if columns is None else ["run", *[c for c in columns if c != "run"]]
@@ -266,9 +272,7 @@ def read_sweep(out_dir, columns=None, runs=None, table=None):
     pa = _pyarrow()
     import pyarrow.dataset as ds
     out_dir = Path(out_dir)
-    table = out_dir / table if table is not None else current_table(out_dir)
-    if table is None:
-        raise CosimError(f"{out_dir} holds no sweep table ({TABLE_CSV} or {TABLE_PARQUET})")
+    table = out_dir / table if table is not None else _present_table(out_dir)
     wanted = None if runs is None else {int(r) for r in runs}
     listed = [(int(r["run"]), r["file"]) for r in rows_of(table) if r.get("file") and r.get("run") is not None]
     files = [(i, out_dir / file) for i, file in listed

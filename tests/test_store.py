@@ -279,3 +279,9 @@ def test_cli_sweep_keep_and_plot(tmp_path, fmu_dir):
     assert done.returncode == 2 and "keeps the table row only" in done.stderr and not (tmp_path / "f32").exists()
     done = cli("sweep", "s.json", "--build-dir", str(fmu_dir), "--keep", "plant.G")
     assert done.returncode == 2 and "records no plant.G" in done.stderr and len(done.stderr.splitlines()) == 1
+
+
+def test_a_folder_without_a_sweep_table_is_one_line(tmp_path):
+    for read in (store.read_sweep, store.sweep_table):
+        with pytest.raises(CosimError, match=r"holds no sweep table \(table.csv or table.parquet\)$"):
+            read(tmp_path)

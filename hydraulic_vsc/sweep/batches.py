@@ -62,9 +62,9 @@ def resolve(future, result=None, error=None):
 
 class Batches:
     """The runs' side of a backend that sends batches (submit, wait, interrupt of execution.drive's backends): a
-    subclass gives `_dispatch(tasks)` (a future of run_batch's list, with add_done_callback), `_failed(batch,
-    error)` (what a batch's error does to its runs), `_abort(sent)` (the batches sent, on a stop) and keeps
-    `workers` (the tasks that run at once) up to date; it may change `_lost(batch)` (a batch cancelled)."""
+    subclass gives `_dispatch(tasks)` (a future of run_batch's list, with add_done_callback) and `_abort(sent)`
+    (the batches sent, on a stop), and keeps `workers` (the tasks that run at once) up to date; it may change
+    `_failed(batch, error)` (what a batch's error does to its runs) and `_lost(batch)` (a batch cancelled)."""
     batch_s = BATCH_S   # the time a batch takes in a worker [s]
 
     def __init__(self, workers):
@@ -125,6 +125,11 @@ class Batches:
             mean = sum(times) / len(times)
             self.run_s = mean if self.run_s is None else 0.8 * self.run_s + 0.2 * mean
             self.batch = max(1, min(MAX_BATCH, int(self.batch_s / max(self.run_s, 1e-6))))
+
+    def _failed(self, batch, error):
+        """A batch failed: each of its runs with its error."""
+        for _, f in batch:
+            resolve(f, error=error)
 
     def _lost(self, batch):
         """A batch cancelled: its runs are not run."""

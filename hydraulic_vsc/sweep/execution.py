@@ -187,10 +187,6 @@ class Pool(batches.Batches, _Futures):
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
-    def _failed(self, batch, error):
-        for _, f in batch:
-            batches.resolve(f, error=error)
-
     def _abort(self, sent):
         for future in sent:   # batches not started (their runs' futures are cancelled with them)
             future.cancel()

@@ -207,7 +207,12 @@ def stage_script(stage, package, model, wrapper, fmi):
 def package_of(fmu):
     """The name of the package an FMU built here carries (hvsc_<digest>), None if none."""
     with zipfile.ZipFile(fmu) as z:
-        found = {m[0] for n in z.namelist() for m in [PACKAGE.match(n.removeprefix("resources/"))] if m}
+        return _package(z)
+
+
+def _package(z):
+    """package_of of the open archive z."""
+    found = {m[0] for n in z.namelist() for m in [PACKAGE.match(n.removeprefix("resources/"))] if m}
     return found.pop() if len(found) == 1 else None
 
 
@@ -217,9 +222,10 @@ def is_project_fmu(fmu):
     try:
         with zipfile.ZipFile(fmu) as z:
             name = re.search(rb'modelName="([^"]*)"', z.read("modelDescription.xml"))
+            package = _package(z)
     except (OSError, KeyError, zipfile.BadZipFile):
         return False
-    return bool(name) and name[1].decode() in FMUS + FMUS3 and package_of(fmu) is not None
+    return bool(name) and name[1].decode() in FMUS + FMUS3 and package is not None
 
 
 def python_config(wrapper):

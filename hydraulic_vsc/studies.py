@@ -92,7 +92,7 @@ def one_worker(count, build_dir, out_dir, which, stop_time=0.003, warm=1000):
     """In this process, as a sweep's worker and its writer: `count` runs of one exchange step (a run's fixed
     cost) of the study, each written as the path keeps it, on today's path or the new one, after `warm` runs
     (imports, the allocator's pools filling): the CPU time a run (first and last thousand) and the growth of
-    the process. The sweep's own list of points (about 0.5 kB a run, in its main process) is made before."""
+    the process. The sweep's grid (its draws as columns, Points, in its main process) is made before."""
     from . import api
     from .reuse import project_instances
     from .sweep import grid
@@ -169,6 +169,25 @@ def kernel_us(build_dir, commands, h=0.003, repeat=5):
     return float(out[0]), out[1].strip()
 
 
+def grid_cost(build_dir, sample=500_000):
+    """(runs, seconds to make and check the grid of STUDY --sample `sample` as a sweep does before its first run,
+    MB the grid holds by tracemalloc, taken apart: it slows what it traces)."""
+    import tracemalloc
+    from . import api
+    from .sweep import check_points, grid
+    sc = api.load_scenario(STUDY)
+    fmus = api.resolve_fmus(sc, None, build_dir)
+    start = time.perf_counter()
+    check_points(sc, fmus, dict(sc.parameters), grid(sc, None, sample, 0))
+    seconds = time.perf_counter() - start
+    tracemalloc.start()
+    try:
+        points = grid(sc, None, sample, 0)
+        return len(points), seconds, tracemalloc.get_traced_memory()[0] / 1e6
+    finally:
+        tracemalloc.stop()
+
+
 def measure(build_dir, m, runs):
     """The study figures into the bench's namespace m (which has per_step, calls and law_us already)."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -182,6 +201,7 @@ def measure(build_dir, m, runs):
                   for which in ("today", "now")} for _ in range(2)]
         m.fixed = {which: _fastest([t[which] for t in takes]) for which in ("today", "now")}
         m.pool_s = pool_cost(build_dir, tmp)
+    m.grid = grid_cost(build_dir)
     calls = m.calls
     m.fmi_us = 2 * calls["setReal"] + 3 * calls["getReal"] + 2 * calls["doStep"]
     m.floor_us = m.fmi_us + m.kernel_us + m.law_us
@@ -214,6 +234,8 @@ def lines(m, cpu):
             f"{verdict(fixed['now']['last_s'] <= 2e-3)})",
             f"  the same in a local sweep on {os.cpu_count()} workers, every process's CPU: now "
             f"{m.pool_s * 1e3:.2f} ms (the pool's passing of tasks and rows is the difference)",
+            f"  the grid of a {m.grid[0]:,}-run study, made and checked before its first run: {m.grid[1]:.2f} s, "
+            f"{m.grid[2]:.1f} MB held",
             f"  memory over such runs (the larger of two processes): today {fixed['today']['growth_mb']:+.2f} MB "
             f"over {fixed['today']['runs']}, now {growth:+.2f} MB over {fixed['now']['runs']} (target < 1 MB "
             f"over 10^4: {verdict(growth < 1.0 and fixed['now']['runs'] >= MEMORY_RUNS)})",

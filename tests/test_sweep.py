@@ -183,6 +183,42 @@ def test_sample_draws_from_the_distributions_with_a_seed():
         sweep.grid(sc, sample=2)
 
 
+def test_the_grid_makes_each_point_as_it_is_asked_for():
+    """The grid is the product its points are: the same points, in the same order, with their names in the same
+    order, as the comprehension over the scenario's points, the axes given and the draws (numpy's generator,
+    drawn here column by column); by index, negative index and slice."""
+    sc = api.load_scenario("robustness-rig")
+    vary = {"controller.phi": [0.0, 50.0], "step": [0.003, 0.001]}
+    points = sweep.grid(sc, vary, sample=5, seed=3)
+    rng = np.random.default_rng(3)
+    drawn = {name: (rng.uniform(spec["low"], spec["high"], 5)) for name, spec in sc.distributions.items()}
+    expected = [{**{k: v for k, v in p.items() if k not in vary}, "controller.phi": phi, "step": step,
+                 **{name: float(column[i]) for name, column in drawn.items()}}
+                for p in sc.sweep for phi in vary["controller.phi"] for step in vary["step"] for i in range(5)]
+    assert len(points) == len(expected) == 40
+    assert [list(p.items()) for p in points] == [list(p.items()) for p in expected]   # names in order too
+    assert points[-1] == expected[-1] and points[7:12] == expected[7:12] and points == expected
+    with pytest.raises(IndexError):
+        points[40]
+    # a distribution of a name an axis gives: the axis's place, the draw's value
+    sc.sweep = {"plant.k_e": [1.0, 2.0], "controller.K_sigma": [100.0]}
+    mixed = sweep.grid(sc, sample=2, seed=3)
+    assert [list(p) for p in mixed] == [["plant.k_e", "controller.K_sigma", "plant.beta", "plant.tau"]] * 4
+    assert [p["plant.k_e"] for p in mixed] == [float(v) for v in drawn["plant.k_e"][:2]] * 2
+    assert sweep.grid(sc, sample=10 ** 6).drawn.columns["plant.beta"].nbytes == 8 * 10 ** 6   # columns, not dicts
+
+
+def test_the_draws_are_checked_whatever_the_parameter_takes(tmp_path, fmu_dir):
+    """A uniform distribution whose ends an Integer parameter takes still gives draws it does not: refused
+    before any run, naming the first draw."""
+    sc = api.load_scenario("robustness-rig")
+    sc.distributions = {"controller.structure": {"type": "uniform", "low": 1, "high": 3}}
+    with pytest.raises(CosimError, match=r"distribution of controller.structure: draw 1 of 4 is out of range: "
+                                         r"controller.structure is Integer"):
+        sweep.run(sc, sample=4, out_dir=tmp_path / "s", build_dir=fmu_dir, workers=1)
+    assert not (tmp_path / "s" / sweep.RUNS).exists()
+
+
 def test_runs_do_not_depend_on_their_order(tmp_path, fmu_dir):
     """In one process the FMUs are unzipped once and instantiated afresh for every run: the same settings
     give the same numbers whichever runs came before."""

@@ -23,7 +23,7 @@ from .. import api, store
 from ..master import CosimError, Interrupted, RunFailed
 from ..reuse import reusable
 from . import execution, record
-from .points import RUN_OPTIONS, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
+from .points import RUN_OPTIONS, Points, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
 from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
                     run_status, succeeded)
 
@@ -60,7 +60,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     fmus = api.resolve_fmus(sc, swap, build_dir)
     sc = api.adjusted(sc, names, scale, feedthrough, tolerance)
     parameters = {**sc.parameters, **(set or {})}
-    check_points(sc, fmus, parameters, points, draws(sc.distributions, sample, seed) if sample else ())
+    check_points(sc, fmus, parameters, points)
     check_signals(sc, fmus, keep)
     out_dir = _runs_folder(out_dir)
     shared = record.settings(sc, parameters, fmus, window, keep)

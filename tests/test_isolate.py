@@ -169,3 +169,29 @@ def test_a_sweep_with_isolate_records_the_segfault_and_goes_on(tmp_path, faulty)
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]   # no F_d: no metrics, and no complaint
     assert "(killed by SIGSEGV) during doStep at t = 0.05 s" in rows[1]["error"]
     assert len((tmp_path / "sw" / "runs" / "run-002.csv").read_text().splitlines()) == 1 + 101   # after the crash
+
+
+def test_a_local_sweep_whose_worker_a_segfault_kills_goes_on_and_only_that_run_fails(tmp_path, faulty,
+                                                                                       monkeypatch):
+    """Without --isolate, the run that segfaults kills its worker and breaks the pool, failing every run the
+    pool held: a new pool makes those again one at a time, so the crashing run, alone when its worker dies
+    again, fails with the signal (its settings in its row), and the others, its batch's too, end ok."""
+    from hydraulic_vsc import sweep
+    from hydraulic_vsc.sweep import execution
+    modes = [0] * 60 + [4] + [0] * 20
+    crash = tmp_path / "crash.json"
+    crash.write_text(json.dumps({"fmus": {"f": str(faulty)}, "parameters": {"f.fail_at": 0.05}, "step": 0.01,
+                                 "stop_time": 0.2, "sweep": {"f.mode": modes}}))
+    sent = []
+    dispatch = execution.Pool._dispatch
+    monkeypatch.setattr(execution.Pool, "_dispatch", lambda self, tasks: sent.append(
+        (self.pool, [t[0] for t in tasks])) or dispatch(self, tasks))
+    rows, table = sweep.run(str(crash), out_dir=tmp_path / "crash", workers=2)
+    crasher = modes.index(4)
+    held = [(pool, batch) for pool, batch in sent if crasher in batch]
+    assert len(held) == 2 and len(held[0][1]) > 1 and held[1][1] == [crasher]   # in a batch, then alone
+    assert held[0][0] is not held[1][0]   # in a new pool
+    assert rows[crasher]["status"] == "failed" and rows[crasher]["f.mode"] == 4
+    assert rows[crasher]["error"] == "its worker process died (killed by SIGSEGV) during the run"
+    assert [r["status"] for i, r in enumerate(rows) if i != crasher] == ["ok"] * (len(modes) - 1)
+    assert [r["run"] for r in sweep.read_table(table)] == list(range(len(modes)))

@@ -21,6 +21,11 @@ from .unzip import session_folder
 STARTUP_S = 60.0   # the least time a worker gets to start and load its FMU [s]
 
 
+def ended(code):
+    """How a process with exit code `code` ended: "killed by SIGSEGV", "exit code 1"."""
+    return f"killed by {signal.Signals(-code).name}" if code is not None and code < 0 else f"exit code {code}"
+
+
 class IsolatedFMU(FMU):
     """An FMU (same interface as master.fmu.FMU) whose instance lives in a worker process.
 
@@ -108,8 +113,7 @@ class IsolatedFMU(FMU):
             ok, result, log = self._conn.recv()
         except (EOFError, OSError):
             code = self._stop_worker()
-            how = f"killed by {signal.Signals(-code).name}" if code is not None and code < 0 else f"exit code {code}"
-            raise CosimError(f"{self.instance}: the FMU's worker process died ({how}) during {label}{when}"
+            raise CosimError(f"{self.instance}: the FMU's worker process died ({ended(code)}) during {label}{when}"
                              f"{self._last_log()}") from None
         self._waiting = False
         self.log.extend(log)

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from ..master import request_stop, stop_requested
 from ..master.results import _STOP
 from . import batches
-from .table import NOT_RUN, not_run
+from .table import NOT_RUN, failed, not_run
 from .task import run_point
 
 AHEAD = 10_000   # runs started beyond the earliest unfinished one: bounds the rows the writer holds back
@@ -28,7 +28,8 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class WorkerDied(Exception):
-    """A worker process died (an FMU crashed it, or it was killed): the local pool cannot go on."""
+    """A worker process of a caller's executor died (an FMU crashed it, or it was killed): the sweep cannot go
+    on (the local pool goes on: Pool)."""
 
 
 class _Presses:
@@ -169,12 +170,24 @@ class _Futures:
 
 class Pool(batches.Batches, _Futures):
     """Local worker processes, sent short runs in batches (batches.py). spawn, not fork: a forked child would
-    inherit the parent's loaded FMUs and fmpy's logger state."""
+    inherit the parent's loaded FMUs and fmpy's logger state.
+
+    A worker that dies (an FMU that crashes it, or a kill) breaks the pool, and every run the pool held fails
+    with it: a new pool takes over, and those runs are made again one at a time with nothing else in flight,
+    so that a run whose worker dies again is the one that killed it. That run fails with how its worker ended
+    (killed by SIGSEGV), the others end as they would have, and the sweep goes on."""
 
     def __init__(self, workers):
         super().__init__(workers)
-        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_worker_start)
+        self.pool = self._start()
+        self.again = []       # (task, its future) of the runs a broken pool held, to be made again alone
+        self.alone = None     # the batch of the one run made alone now, and the pool it went to
+        self.crashed = None   # (task, its future) of the run whose worker died while it ran alone
+        self.death = ""       # how the last broken pool's worker ended
+
+    def _start(self):
+        return ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_worker_start)
 
     def _dispatch(self, tasks):
         old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)   # a worker started here inherits the mask
@@ -186,6 +199,50 @@ class Pool(batches.Batches, _Futures):
             return failed
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def _send(self):
+        if not self.again and self.alone is None:   # while runs are made again alone, the others wait
+            super()._send()
+
+    def _failed(self, batch, error):
+        """(In the pool's thread.) A worker died: the runs of its pool are made again alone (wait)."""
+        if not isinstance(error, BrokenProcessPool):
+            return super()._failed(batch, error)
+        if self.stopped:
+            return self._lost(batch)
+        if self.alone is not None and batch is self.alone[0]:
+            self.crashed = batch[0]   # resolved once its pool is shut down, which tells how the worker ended
+        else:
+            self.again.extend(batch)
+
+    def wait(self, futures, timeout):
+        if self.pool._broken and not self.stopped:
+            self._restart()
+        if self.crashed is not None and self.alone[1] is not self.pool:
+            (task, future), self.crashed, self.alone = self.crashed, None, None
+            batches.resolve(future, (failed(task, f"its worker process died ({self.death}) during the run"), None))
+        elif self.alone is not None and self.alone[0][0][1].done():
+            self.alone = None
+        if self.stopped:   # what waits to be made again is not run, nor is a crash not yet told
+            while self.again:
+                batches.cancel(self.again.pop()[1])
+            if self.crashed is not None:
+                batches.cancel(self.crashed[1])
+                self.crashed = None
+        elif self.again and self.alone is None and not self.sent:
+            batch = [self.again.pop(0)]
+            self.alone = batch, self.pool
+            self._post(batch)
+        return super().wait(futures, timeout)
+
+    def _restart(self):
+        """A new pool for a broken one, and how the broken one's worker ended (once its processes are joined)."""
+        from ..master.isolated import ended
+        broken, self.pool = self.pool, self._start()
+        processes = list((broken._processes or {}).values())
+        broken.shutdown(wait=True)
+        codes = [p.exitcode for p in processes if p.exitcode not in (None, 0, -signal.SIGTERM)]
+        self.death = ended(codes[0]) if codes else "it was ended"
 
     def _abort(self, sent):
         for future in sent:   # batches not started (their runs' futures are cancelled with them)

@@ -34,7 +34,7 @@ import numpy as np
 from .. import build as builder
 from ..master import CosimError, Results
 from . import batches
-from .table import not_run
+from .table import failed, not_run
 from .task import digest, run_point
 
 VERSION = importlib.metadata.version("hydraulic-vsc")
@@ -180,6 +180,9 @@ class Dask(batches.Batches):
                 batches.cancel(f)
             elif isinstance(error, KilledWorker) and self.isolated.get(task[0], 0) < ISOLATED_TRIES:
                 self.again.append((task, f))
+            elif isinstance(error, KilledWorker):
+                why = f"the Dask worker process running it died each time it was tried ({error})"
+                batches.resolve(f, (failed(task, why), None))
             else:
                 batches.resolve(f, error=error)
 
@@ -209,14 +212,10 @@ class Dask(batches.Batches):
         return super().wait([*futures, self.wake], timeout) - {self.wake}
 
     def outcome(self, future, index):
-        from distributed import KilledWorker
         if future.cancelled():
             return not_run(index), None
         try:
             row, packed = future.result()
-        except KilledWorker as e:
-            return {"run": index, "status": "failed",
-                    "error": f"the Dask worker process running it died each time it was tried ({e})"}, None
         except (CancelledError, OSError) as e:   # the scheduler was lost: the sweep stops, --resume goes on
             return not_run(index, f"lost with the Dask scheduler ({type(e).__name__})"), None
         return row, unpack(packed)

@@ -25,6 +25,12 @@ def not_run(index, why="interrupted"):
     return {"run": index, "status": NOT_RUN, "error": why}
 
 
+def failed(task, why):
+    """The row of a sweep task (index, scenario, parameters, point, ...) that failed outside its run's own
+    code (its worker process died), with its settings."""
+    return {"run": task[0], **task[3], "status": "failed", "error": why}
+
+
 def run_status(results):
     """A finished run's status in the table: "ok", or "ok (stopped by INSTANCE at t = T s)" when an FMU
     asked to end the simulation (a normal end: FMI 2.0's fmi2Terminated, FMI 3.0's terminateSimulation)."""

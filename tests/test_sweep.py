@@ -242,7 +242,7 @@ def test_resume_runs_again_a_row_cut_short(tmp_path):
     fields = sweep.table.fields(["plant.beta"])
     done = ["0", "1.0", "ok", *["3.4"] * len(metrics.NAMES), "", ""]
     (tmp_path / sweep.TABLE).write_text(",".join(fields) + "\n" + ",".join(done) + "\n\n1,2.0,ok,3")
-    kept = sweep.done_before(tmp_path, [{"plant.beta": 1.0}, {"plant.beta": 2.0}])
+    kept = dict(sweep.done_before(tmp_path, [{"plant.beta": 1.0}, {"plant.beta": 2.0}]).take())
     assert list(kept) == [0] and kept[0]["reaching_time_s"] == 3.4 and kept[0]["file"] == ""
     assert [r["run"] for r in sweep.read_table(tmp_path / sweep.TABLE)] == [0.0, 1.0]   # the blank line skipped
     (tmp_path / sweep.TABLE).write_bytes(b"run,file\n\x8a\xff\x00")   # not text: one line, not a traceback
@@ -265,6 +265,35 @@ def test_resume_runs_only_what_is_missing(tmp_path, fmu_dir):
     again, _ = sweep.run(short(), vary={"controller.K_sigma": [2500.0, 2000.0, 3000.0]}, out_dir=tmp_path,
                          build_dir=fmu_dir, workers=1, resume=True)
     assert again[0]["controller.K_sigma"] == 2500.0 and again[0]["reaching_time_s"] != rows[0]["reaching_time_s"]
+
+
+@pytest.mark.parametrize("source", ["parquet", "csv"])
+def test_resume_reads_the_kept_rows_again_as_the_table_needs_them(tmp_path, fmu_dir, source):
+    """keep_rows=False (the command line's): the rows kept are not held but read again from the earlier table
+    (its CSV one from a copy, as the new table is written over it), and written as they were, in their place."""
+    import os
+    gains = [1500.0, 2000.0, 2500.0, 3000.0]
+    sweep.run(short(0.3), vary={"controller.K_sigma": gains[:3]}, out_dir=tmp_path, build_dir=fmu_dir, workers=1)
+    before = (tmp_path / sweep.TABLE).read_text().splitlines()
+    if source == "csv":   # newer than the Parquet one: the table a killed client leaves
+        os.utime(tmp_path / sweep.COLUMNAR, ns=(0, 0))
+    kept = sweep.done_before(tmp_path, sweep.grid(short(0.3), {"controller.K_sigma": gains}))
+    assert len(kept) == 3 and kept.held is None and [i in kept for i in range(4)] == [True] * 3 + [False]
+    ran = []
+    sweep.run(short(0.3), vary={"controller.K_sigma": gains}, out_dir=tmp_path, build_dir=fmu_dir, workers=1,
+              resume=True, keep_rows=False, progress=lambda done, total, row: ran.append(row["run"]))
+    after = (tmp_path / sweep.TABLE).read_text().splitlines()
+    assert ran == [3] and after[:4] == before and len(after) == 5 and ",ok," in after[4]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs", "sweep.json", "table.csv", "table.parquet"]
+
+
+def test_resume_holds_the_rows_of_a_table_not_in_run_order(tmp_path):
+    fields = sweep.table.fields(["plant.beta"])
+    done = [*["3.4"] * len(metrics.NAMES), "", ""]
+    rows = [["1", "2.0", "ok", *done], ["0", "1.0", "ok", *done]]
+    (tmp_path / sweep.TABLE).write_text("\n".join(",".join(r) for r in [fields, *rows]) + "\n")
+    kept = sweep.done_before(tmp_path, [{"plant.beta": 1.0}, {"plant.beta": 2.0}])
+    assert kept.held is not None and [i for i, _ in kept.take()] == [0, 1]
 
 
 def resumed(scenario, out_dir, fmu_dir, **options):

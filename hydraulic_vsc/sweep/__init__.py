@@ -24,7 +24,7 @@ from ..master import CosimError, Interrupted, RunFailed
 from ..reuse import reusable
 from . import execution, record
 from .points import RUN_OPTIONS, Points, check_points, draws, grid, split_point   # noqa: F401 (the sweep's API)
-from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
+from .table import (COLUMNAR, NOT_RUN, RUNS, TABLE, Kept, ResultWriter, axes_of, done_before, read_table,   # noqa: F401
                     run_status, succeeded)
 
 
@@ -64,7 +64,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     check_signals(sc, fmus, keep)
     out_dir = _runs_folder(out_dir)
     shared = record.settings(sc, parameters, fmus, window, keep)
-    kept = _resumed(out_dir, points, keep, shared) if resume else {}
+    kept = _resumed(resume, out_dir, points, keep, shared, keep_rows)
     isolation = dict(isolate=isolate, timeout=timeout)
     todo = len(points) - len(kept)
     first = next((split_point(point) for i, point in enumerate(points) if i not in kept), None)
@@ -89,7 +89,7 @@ def run(scenario, vary=None, set=None, swap=None, out_dir="sweep", workers=None,
     finally:
         table = out.close()
     _raise_if_cut_short(died, stopped, len(kept) + finished, total, table)
-    return sorted(([*kept.values()] if keep_rows else []) + rows, key=lambda r: r["run"]), table
+    return sorted(([*kept.held.values()] if keep_rows else []) + rows, key=lambda r: r["run"]), table
 
 
 def _runs_folder(out_dir):
@@ -101,11 +101,13 @@ def _runs_folder(out_dir):
     return out_dir
 
 
-def _resumed(out_dir, points, keep, shared):
-    """{index: row} of out_dir's runs that --resume keeps: made with the settings `shared` (record.keeps_same
-    refuses others), and done; those whose files hold another keep are made again."""
-    same_keep = record.keeps_same(out_dir, shared)
-    return done_before(out_dir, points, keep) if same_keep or not keep.files else {}
+def _resumed(resume, out_dir, points, keep, shared, hold):
+    """The runs of out_dir that --resume keeps (table.Kept, their rows held if `hold`; none without resume): made
+    with the settings `shared` (record.keeps_same refuses others), and done; those whose files hold another keep
+    are made again."""
+    if resume and (record.keeps_same(out_dir, shared) or not keep.files):
+        return done_before(out_dir, points, keep, hold)
+    return Kept(None, out_dir, points, keep, hold)
 
 
 def _backend(sc, fmus, dask, executor, workers, todo):

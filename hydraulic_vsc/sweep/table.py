@@ -8,6 +8,8 @@ execution.AHEAD). One writer takes every run's row and columns, whichever execut
 format plugs in by overriding write_run (the run's columns) or the table's start/append/finish.
 """
 import csv
+import heapq
+import shutil
 from pathlib import Path
 
 from .. import store
@@ -49,7 +51,7 @@ def fields(axes):
 class ResultWriter:
     """add(row, results) as each run ends, in any order; close() when the sweep ends, however it ends.
 
-    kept: {index: row} of runs an earlier table recorded as done (--resume), written again in their place.
+    kept: the runs an earlier table recorded as done (--resume, Kept), their rows written again in their place.
     keep: what each run keeps besides its row, and in which format (store.Keep; default the row only)."""
 
     def __init__(self, out_dir, axes, kept=None, keep=None):
@@ -57,10 +59,12 @@ class ResultWriter:
         self.out_dir = Path(out_dir)
         self.path = self.out_dir / TABLE
         self.fields = fields(axes)
-        self.waiting = dict(kept or {})   # rows whose turn in the table has not come
+        self.waiting = {}                 # rows whose turn in the table has not come
         self.next = 0                     # the run whose row the table needs next
         self.written = 0
         self.file = self.writer = None
+        self.kept = kept.take() if kept else iter(())   # before start: it may read the table start writes over
+        self.kept_next = next(self.kept, None)            # (index, row) of the next of them
         self.start()
         self._drain()
 
@@ -75,14 +79,24 @@ class ResultWriter:
         self._drain()
 
     def _drain(self):
-        while self.next in self.waiting:
-            self.append(self.waiting.pop(self.next))
+        while True:
+            if self.kept_next is not None and self.kept_next[0] == self.next:
+                self.append(self.kept_next[1])
+                self.kept_next = next(self.kept, None)
+            elif self.next in self.waiting:
+                self.append(self.waiting.pop(self.next))
+            else:
+                return
             self.next += 1
 
     def close(self):
-        """Write the rows still waiting (those after a run that never ended), in run order."""
-        for index in sorted(self.waiting):
-            self.append(self.waiting.pop(index))
+        """Write the rows still waiting (those after a run that never ended) and the kept ones after them, in run
+        order."""
+        waiting, self.waiting = sorted(self.waiting.items()), {}
+        kept = [self.kept_next] if self.kept_next is not None else []
+        self.kept_next = None
+        for _, row in heapq.merge(waiting, kept, self.kept, key=lambda item: item[0]):
+            self.append(row)
         self.finish()
         store.write_table(store.TableRows(self.path), self.fields, self.out_dir / COLUMNAR)
         return self.path
@@ -117,38 +131,77 @@ def read_table(path):
     return list(store.TableRows(path))
 
 
-def done_before(out_dir, points, keep=None):
-    """{index: row} of the points that an earlier table in out_dir records as run with status ok, with the
-    same settings at the same index and, if this sweep keeps result files (keep), its file present in this
-    sweep's format (a row cut short by a killed client has lost its file cell, store.TableRows, so it runs
-    again). The table read is store.current_table's; a damaged Parquet one gives way to the CSV one, which holds
-    the same rows."""
+class Kept:
+    """The runs an earlier table in out_dir records as done (--resume): `len`, `in` by index, and take(), their
+    rows in run order for the new table. The rows are read again from that table as the new one needs them, so
+    a study of 10^6 runs holds a byte a run, not its rows, unless `hold` asks for them (held: {index: row}), or the
+    table's runs are not in run order (not a table this tool wrote)."""
+
+    def __init__(self, source, out_dir, points, keep, hold=False):
+        self.source, self.out_dir, self.points, self.keep = source, out_dir, points, keep
+        self.done, self.count, self.held = bytearray(len(points)), 0, None
+        last = -1
+        for i, _ in self._rows(source) if source is not None else ():
+            hold = hold or i <= last
+            last, self.count = i, self.count + 1 - self.done[i]
+            self.done[i] = 1
+        if hold:
+            self.held = dict(self._rows(source)) if source is not None else {}
+
+    def __len__(self):
+        return self.count
+
+    def __contains__(self, index):
+        return bool(self.done[index])
+
+    def take(self):
+        """The rows (index, row) in run order; where they are read from the CSV table, which the new table is
+        written over, from a copy of it, removed once they are read."""
+        if self.held is not None or self.source is None:
+            return iter(sorted((self.held or {}).items()))
+        if self.source.name != TABLE:
+            return self._rows(self.source)
+        copy = self.source.with_name(f".{TABLE}.resumed")
+        try:
+            shutil.copyfile(self.source, copy)
+        except OSError as e:
+            raise CosimError(f"cannot copy {self.source} to resume from it: {e.strerror or e}") from None
+        return self._rows(copy, remove=True)
+
+    def _rows(self, path, remove=False):
+        """(index, row) of the table's rows that --resume keeps: done, with the same settings at the same index
+        and, if this sweep keeps result files (keep), its file present in this sweep's format (a row cut short
+        by a killed client has lost its file cell, store.TableRows, so it runs again)."""
+        try:
+            for row in store.rows_of(path):
+                i = row.get("run")
+                if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(self.points):
+                    continue
+                i, point = int(i), self.points[int(i)]
+                same = all(same_setting(row.get(k), v) for k, v in point.items())
+                file = row.get("file")
+                present = bool(file) and str(file).endswith(self.keep.suffix) and (Path(self.out_dir) / file).is_file()
+                if same and succeeded(row.get("status")) and (present or (not self.keep.files and "file" in row)):
+                    yield i, {**row, "run": i, **point, "file": file if present else ""}
+        finally:
+            if remove:
+                Path(path).unlink(missing_ok=True)
+
+
+def done_before(out_dir, points, keep=None, hold=False):
+    """The runs (Kept) that an earlier table in out_dir records as run with status ok (Kept._rows), none if it
+    has no table. The table read is store.current_table's; a damaged Parquet one gives way to the CSV one, which
+    holds the same rows."""
     keep = keep or store.Keep()
     path = store.current_table(out_dir)
     if path is None:
-        return {}
+        return Kept(None, out_dir, points, keep, hold)
     try:
-        return _done(store.rows_of(path), out_dir, points, keep)
+        return Kept(path, out_dir, points, keep, hold)
     except CosimError:
         if path.name != COLUMNAR or not (Path(out_dir) / TABLE).is_file():
             raise
-        return _done(store.TableRows(Path(out_dir) / TABLE), out_dir, points, keep)
-
-
-def _done(rows, out_dir, points, keep):
-    """done_before's {index: row} of the table's rows, read one at a time (only the kept ones are held)."""
-    kept = {}
-    for row in rows:
-        i = row.get("run")
-        if not isinstance(i, float) or not i.is_integer() or not 0 <= i < len(points):
-            continue
-        i, point = int(i), points[int(i)]
-        same = all(same_setting(row.get(k), v) for k, v in point.items())
-        file = row.get("file")
-        present = bool(file) and str(file).endswith(keep.suffix) and (Path(out_dir) / file).is_file()
-        if same and succeeded(row.get("status")) and (present or (not keep.files and "file" in row)):
-            kept[i] = {**row, "run": i, **point, "file": file if present else ""}
-    return kept
+        return Kept(Path(out_dir) / TABLE, out_dir, points, keep, hold)
 
 
 def same_setting(recorded, value):

@@ -9,7 +9,8 @@ from hydraulic_vsc import api, store, sweep
 from hydraulic_vsc.analysis import metrics
 from hydraulic_vsc.master import CosimError, Results
 
-from test_sweep import resumed, short
+from test_resume import resumed
+from test_sweep import short
 
 # values a float64 column must keep to the bit: signed zeros, subnormals, the extremes, a value that float32
 # cannot hold, pi's last bits

@@ -175,7 +175,8 @@ def test_a_local_sweep_whose_worker_a_segfault_kills_goes_on_and_only_that_run_f
                                                                                        monkeypatch):
     """Without --isolate, the run that segfaults kills its worker and breaks the pool, failing every run the
     pool held: a new pool makes those again one at a time, so the crashing run, alone when its worker dies
-    again, fails with the signal (its settings in its row), and the others, its batch's too, end ok."""
+    again, and once more, fails with the signal (its settings in its row), and the others, its batch's too, end
+    ok. A sweep resumed with only that run to make makes it in a worker too, and goes on."""
     from hydraulic_vsc import sweep
     from hydraulic_vsc.sweep import execution
     modes = [0] * 60 + [4] + [0] * 20
@@ -189,9 +190,49 @@ def test_a_local_sweep_whose_worker_a_segfault_kills_goes_on_and_only_that_run_f
     rows, table = sweep.run(str(crash), out_dir=tmp_path / "crash", workers=2)
     crasher = modes.index(4)
     held = [(pool, batch) for pool, batch in sent if crasher in batch]
-    assert len(held) == 2 and len(held[0][1]) > 1 and held[1][1] == [crasher]   # in a batch, then alone
-    assert held[0][0] is not held[1][0]   # in a new pool
+    assert len(held) == 3 and len(held[0][1]) > 1 and held[1][1] == held[2][1] == [crasher]   # a batch, then alone
+    assert len({id(pool) for pool, _ in held}) == 3   # each time in a new pool
     assert rows[crasher]["status"] == "failed" and rows[crasher]["f.mode"] == 4
-    assert rows[crasher]["error"] == "its worker process died (killed by SIGSEGV) during the run"
+    assert rows[crasher]["error"] == "its worker process died (killed by SIGSEGV) during the run, each of the 2 " \
+                                     "times alone"
     assert [r["status"] for i, r in enumerate(rows) if i != crasher] == ["ok"] * (len(modes) - 1)
     assert [r["run"] for r in sweep.read_table(table)] == list(range(len(modes)))
+    resumed = cli("sweep", str(crash), "--workers", "2", "--out-dir", "crash", "--resume", cwd=tmp_path)
+    assert resumed.returncode == 1 and "1 of 81 runs failed" in resumed.stderr, resumed.stderr
+    assert sweep.read_table(table)[crasher]["status"] == "failed"
+
+
+def test_a_batch_its_breaking_pool_never_tells_of_is_made_again(tmp_path, faulty, monkeypatch):
+    """CPython 3.11's process pool can leave a future submitted as the pool breaks pending for ever (a race in
+    its submit): here the batch sent after the crasher's, before the pool breaks, gets such a future. Once the
+    broken pool is shut down it is failed with it, and its runs are made again with the others."""
+    import threading
+    from concurrent.futures import Future
+
+    from hydraulic_vsc import sweep
+    from hydraulic_vsc.sweep import execution
+    modes = [0] * 60 + [4] + [0] * 40
+    crash = tmp_path / "crash.json"
+    crash.write_text(json.dumps({"fmus": {"f": str(faulty)}, "parameters": {"f.fail_at": 0.05}, "step": 0.01,
+                                 "stop_time": 0.2, "sweep": {"f.mode": modes}}))
+    crasher, orphaned, crash_pool = modes.index(4), [], []
+    dispatch = execution.Pool._dispatch
+
+    def racing(self, tasks):
+        if crash_pool and not orphaned and self.pool is crash_pool[0]:
+            orphaned.extend(t[0] for t in tasks)
+            return Future()   # never told, as the race leaves it
+        if crasher in [t[0] for t in tasks] and not crash_pool:
+            crash_pool.append(self.pool)
+        return dispatch(self, tasks)
+    monkeypatch.setattr(execution.Pool, "_dispatch", racing)
+    done = []
+    sweeping = threading.Thread(target=lambda: done.append(sweep.run(str(crash), out_dir=tmp_path / "c", workers=2)),
+                                daemon=True)
+    sweeping.start()
+    sweeping.join(120)
+    assert done, "the sweep waits for ever on the batch its broken pool never told of"
+    rows = done[0][0]
+    assert orphaned and crasher not in orphaned
+    assert [r["status"] for i, r in enumerate(rows) if i != crasher] == ["ok"] * (len(modes) - 1)
+    assert rows[crasher]["status"] == "failed"

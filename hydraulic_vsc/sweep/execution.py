@@ -24,6 +24,7 @@ from .table import NOT_RUN, failed, not_run
 from .task import run_point
 
 AHEAD = 10_000   # runs started beyond the earliest unfinished one: bounds the rows the writer holds back
+ALONE_TRIES = 2   # a run whose local worker dies while it runs alone this many times fails (Pool)
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -174,8 +175,9 @@ class Pool(batches.Batches, _Futures):
 
     A worker that dies (an FMU that crashes it, or a kill) breaks the pool, and every run the pool held fails
     with it: a new pool takes over, and those runs are made again one at a time with nothing else in flight,
-    so that a run whose worker dies again is the one that killed it. That run fails with how its worker ended
-    (killed by SIGSEGV), the others end as they would have, and the sweep goes on."""
+    so that a run whose worker dies again is the one that killed it. Such a run is made alone once more (a
+    worker killed from outside, by a user or the OOM killer, looks the same), and if its worker dies again it fails
+    with how the worker ended (killed by SIGSEGV); the others end as they would have, and the sweep goes on."""
 
     def __init__(self, workers):
         super().__init__(workers)
@@ -183,6 +185,7 @@ class Pool(batches.Batches, _Futures):
         self.again = []       # (task, its future) of the runs a broken pool held, to be made again alone
         self.alone = None     # the batch of the one run made alone now, and the pool it went to
         self.crashed = None   # (task, its future) of the run whose worker died while it ran alone
+        self.died_alone = {}  # a run's index -> the times its worker died while it ran alone
         self.death = ""       # how the last broken pool's worker ended
 
     def _start(self):
@@ -220,7 +223,12 @@ class Pool(batches.Batches, _Futures):
             self._restart()
         if self.crashed is not None and self.alone[1] is not self.pool:
             (task, future), self.crashed, self.alone = self.crashed, None, None
-            batches.resolve(future, (failed(task, f"its worker process died ({self.death}) during the run"), None))
+            self.died_alone[task[0]] = self.died_alone.get(task[0], 0) + 1
+            if self.died_alone[task[0]] < ALONE_TRIES:
+                self.again.insert(0, (task, future))
+            else:
+                why = f"its worker process died ({self.death}) during the run, each of the {ALONE_TRIES} times alone"
+                batches.resolve(future, (failed(task, why), None))
         elif self.alone is not None and self.alone[0][0][1].done():
             self.alone = None
         if self.stopped:   # what waits to be made again is not run, nor is a crash not yet told
@@ -241,6 +249,9 @@ class Pool(batches.Batches, _Futures):
         broken, self.pool = self.pool, self._start()
         processes = list((broken._processes or {}).values())
         broken.shutdown(wait=True)
+        for future in list(self.sent):   # all sent to the broken pool: one sent as it broke may never be told
+            if not future.done():
+                future.set_exception(BrokenProcessPool("the pool broke as it was sent"))
         codes = [p.exitcode for p in processes if p.exitcode not in (None, 0, -signal.SIGTERM)]
         self.death = ended(codes[0]) if codes else "it was ended"
 

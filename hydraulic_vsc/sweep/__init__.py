@@ -117,8 +117,10 @@ def _backend(sc, fmus, dask, executor, workers, todo):
         return remote.Dask(dask, sc, fmus)
     if executor is not None:
         return execution.Executor(executor)
-    workers = max(1, min(workers or os.cpu_count() or 1, todo or 1))
-    return execution.InProcess() if workers == 1 else execution.Pool(workers)
+    workers = workers or os.cpu_count() or 1
+    # one worker: the runs in this process; else a pool, of one worker for one run left: a run whose FMU crashes
+    # its process fails alone (execution.Pool)
+    return execution.InProcess() if workers == 1 else execution.Pool(max(1, min(workers, todo)))
 
 
 def _raise_if_cut_short(died, stopped, done, total, table):

@@ -208,6 +208,19 @@ def test_the_grid_makes_each_point_as_it_is_asked_for():
     assert sweep.grid(sc, sample=10 ** 6).drawn.columns["plant.beta"].nbytes == 8 * 10 ** 6   # columns, not dicts
 
 
+def test_the_grid_holds_its_own_values_and_a_draw_may_give_a_name_a_point_lacks():
+    sc = api.load_scenario("robustness-rig")
+    gains = [100.0, 200.0]
+    points = sweep.grid(sc, {"controller.K_sigma": gains, "controller.phi": (v for v in (1.0, 2.0))})
+    gains[0] = -1.0   # changed after the grid (and its check) is made: no run sees it
+    assert [(p["controller.K_sigma"], p["controller.phi"]) for p in points][:4] == \
+        [(100.0, 1.0), (100.0, 2.0), (200.0, 1.0), (200.0, 2.0)]
+    sc.sweep = [{"plant.tau": 0.01}, {}]   # every point sets plant.tau once the draws are in
+    drawn = sweep.grid(sc, sample=2)
+    assert [list(p) for p in drawn] == [["plant.tau", "plant.k_e", "plant.beta"]] * 2 + \
+        [["plant.k_e", "plant.beta", "plant.tau"]] * 2
+
+
 def test_the_draws_are_checked_whatever_the_parameter_takes(tmp_path, fmu_dir):
     """A uniform distribution whose ends an Integer parameter takes still gives draws it does not: refused
     before any run, naming the first draw."""

@@ -31,7 +31,7 @@ class Axis(Sequence):
     """The points {name: value} of one axis of a grid."""
 
     def __init__(self, name, values):
-        self.name, self.values = name, values
+        self.name, self.values = name, tuple(values)   # its own: a caller's list changed later changes no run
 
     def __len__(self):
         return len(self.values)
@@ -120,16 +120,18 @@ def grid(scenario, vary=None, sample=0, seed=0):
         if name not in RUN_OPTIONS and "." not in name:
             raise CosimError(f"sweep axis '{name}' must be INSTANCE.NAME or one of {', '.join(RUN_OPTIONS)}"
                              f"{did_you_mean(name, RUN_OPTIONS)}")
-    if isinstance(scenario.sweep, list) and len({frozenset(p) for p in factors[0]}) > 1:
+    drawn = set(points.drawn.columns) if points.drawn is not None else set()   # a draw may give a name a point lacks
+    if isinstance(scenario.sweep, list) and len({frozenset(p) | drawn for p in factors[0]}) > 1:
         raise CosimError("the points of a sweep must all set the same names")
     return points
 
 
 def _axes(axes):
-    for name, values in axes.items():
-        if not values:
-            raise CosimError(f"sweep axis {name} has no values")
-    return [Axis(name, values) for name, values in axes.items()]
+    made = [Axis(name, values) for name, values in axes.items()]
+    for axis in made:
+        if not axis.values:
+            raise CosimError(f"sweep axis {axis.name} has no values")
+    return made
 
 
 def split_point(point):

@@ -160,13 +160,15 @@ class Kept:
         if self.held is not None or self.source is None:
             return iter(sorted((self.held or {}).items()))
         if self.source.name != TABLE:
-            return self._rows(self.source)
-        copy = self.source.with_name(f".{TABLE}.resumed")
-        try:
-            shutil.copyfile(self.source, copy)
-        except OSError as e:
-            raise CosimError(f"cannot copy {self.source} to resume from it: {e.strerror or e}") from None
-        return self._rows(copy, remove=True)
+            rows = self._rows(self.source)
+        else:
+            copy = self.source.with_name(f".{TABLE}.resumed")
+            try:
+                shutil.copyfile(self.source, copy)
+            except OSError as e:
+                raise CosimError(f"cannot copy {self.source} to resume from it: {e.strerror or e}") from None
+            rows = self._rows(copy, remove=True)
+        return (item for item in rows if self.done[item[0]])   # those found first only: no run is also made
 
     def _rows(self, path, remove=False):
         """(index, row) of the table's rows that --resume keeps: done, with the same settings at the same index

@@ -64,7 +64,8 @@ class Batches:
     """The runs' side of a backend that sends batches (submit, wait, interrupt of execution.drive's backends): a
     subclass gives `_dispatch(tasks)` (a future of run_batch's list, with add_done_callback) and `_abort(sent)`
     (the batches sent, on a stop), and keeps `workers` (the tasks that run at once) up to date; it may change
-    `_failed(batch, error)` (what a batch's error does to its runs) and `_lost(batch)` (a batch cancelled)."""
+    `_failed(batch, error)` (what a batch's error does to its runs) and `_lost(batch)` (a batch cancelled), and
+    puts in `again` the runs of a batch whose worker died, which it makes again its own way."""
     batch_s = BATCH_S   # the time a batch takes in a worker [s]
 
     def __init__(self, workers):
@@ -74,6 +75,7 @@ class Batches:
         self.waiting = []       # (task, its future) not sent yet
         self.sent = set()       # the futures of the batches not back yet
         self.returned = []      # (task, its future) a batch came back without (filled in a callback's thread)
+        self.again = []         # (task, its future) to be made again, its worker dead (in a callback's thread)
         self.stopped = False
 
     @property
@@ -143,6 +145,8 @@ class Batches:
                 cancel(future)
             else:
                 self.waiting.insert(0, (task, future))
+        while self.stopped and self.again:   # nor is what waits to be made again
+            cancel(self.again.pop()[1])
         if len(self.sent) < self.workers:   # a batch not full goes once a worker may be idle
             self._send()
         return wait(futures, timeout, FIRST_COMPLETED).done

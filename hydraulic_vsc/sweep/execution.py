@@ -182,7 +182,6 @@ class Pool(batches.Batches, _Futures):
     def __init__(self, workers):
         super().__init__(workers)
         self.pool = self._start()
-        self.again = []       # (task, its future) of the runs a broken pool held, to be made again alone
         self.alone = None     # the batch of the one run made alone now, and the pool it went to
         self.crashed = None   # (task, its future) of the run whose worker died while it ran alone
         self.died_alone = {}  # a run's index -> the times its worker died while it ran alone
@@ -208,7 +207,7 @@ class Pool(batches.Batches, _Futures):
             super()._send()
 
     def _failed(self, batch, error):
-        """(In the pool's thread.) A worker died: the runs of its pool are made again alone (wait)."""
+        """(In the pool's thread.) A worker died: the runs of its pool are made again alone (`again`, wait)."""
         if not isinstance(error, BrokenProcessPool):
             return super()._failed(batch, error)
         if self.stopped:
@@ -229,11 +228,9 @@ class Pool(batches.Batches, _Futures):
             else:
                 why = f"its worker process died ({self.death}) during the run, each of the {ALONE_TRIES} times alone"
                 batches.resolve(future, (failed(task, why), None))
-        elif self.alone is not None and self.alone[0][0][1].done():
+        elif self.alone is not None and self.alone[0][0][1].done():   # the run made alone has ended
             self.alone = None
-        if self.stopped:   # what waits to be made again is not run, nor is a crash not yet told
-            while self.again:
-                batches.cancel(self.again.pop()[1])
+        if self.stopped:   # a crash not yet told is not run, as what waits to be made again (Batches.wait)
             if self.crashed is not None:
                 batches.cancel(self.crashed[1])
                 self.crashed = None

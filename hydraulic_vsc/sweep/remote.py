@@ -126,7 +126,6 @@ class Dask(batches.Batches):
         self.shared.append(self._shared("scenario", pickle.dumps(bundle(sc))))
         self.token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
         self.batch_number = itertools.count()   # in each batch's key
-        self.again = []      # (task, its future) of tasks that failed with their worker, to be made isolated
         self.isolated = {}   # a run's index -> the times it was sent isolated
         self.fetching = []   # [a finished batch's future, its runs, the tries to fetch its results]
         self.wake = Future()
@@ -196,9 +195,7 @@ class Dask(batches.Batches):
         if time.monotonic() - self.checked > 2:   # workers come and go: keep them all busy
             self.workers, self.checked = self._workers(), time.monotonic()
         self.wake = Future()   # before the fetch: a batch finished after it wakes this wait
-        if self.stopped:   # what waits to be made again or fetched is not run (filled in the callback thread)
-            while self.again:
-                batches.cancel(self.again.pop()[1])
+        if self.stopped:   # what waits to be fetched is not run, as what waits to be made again (Batches.wait)
             while self.fetching:
                 sent, batch, _ = self.fetching.pop()
                 self._lost(batch)

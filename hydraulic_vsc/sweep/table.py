@@ -139,14 +139,16 @@ class Kept:
 
     def __init__(self, source, out_dir, points, keep, hold=False):
         self.source, self.out_dir, self.points, self.keep = source, out_dir, points, keep
-        self.done, self.count, self.held = bytearray(len(points)), 0, None
-        last = -1
-        for i, _ in self._rows(source) if source is not None else ():
-            hold = hold or i <= last
-            last, self.count = i, self.count + 1 - self.done[i]
+        self.done, self.count = bytearray(len(points)), 0
+        self.held = {} if hold else None
+        last, ordered = -1, True
+        for i, row in self._rows(source) if source is not None else ():
+            ordered, last, self.count = ordered and i > last, i, self.count + 1 - self.done[i]
             self.done[i] = 1
-        if hold:
-            self.held = dict(self._rows(source)) if source is not None else {}
+            if self.held is not None:
+                self.held[i] = row
+        if not ordered and self.held is None:   # read again, held: the new table needs them in run order
+            self.held = dict(self._rows(source))
 
     def __len__(self):
         return self.count
@@ -158,7 +160,7 @@ class Kept:
         """The rows (index, row) in run order; where they are read from the CSV table, which the new table is
         written over, from a copy of it, removed once they are read."""
         if self.held is not None or self.source is None:
-            return iter(sorted((self.held or {}).items()))
+            return iter(sorted((self.held or {}).items()))   # a Kept of no table holds no rows
         if self.source.name != TABLE:
             rows = self._rows(self.source)
         else:
